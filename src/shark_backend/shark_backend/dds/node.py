@@ -161,6 +161,35 @@ class _Context:
 _context: _Context | None = None
 
 
+class _InterruptGate:
+    """Turns SIGINT and SIGTERM into KeyboardInterrupt, but never inside a callback.
+
+    Raised mid-callback, the interrupt would cut off whatever the callback was doing
+    (a recorder's half-written bag record, a half-built reader); held until the
+    callbacks of this spin are done, it surfaces from spin() as rclpy's does.
+    """
+
+    def __init__(self) -> None:
+        self.in_callbacks = False
+        self.pending = False
+
+    def on_signal(self, signum: int, frame: object) -> None:
+        if self.in_callbacks:
+            self.pending = True
+            return
+        raise KeyboardInterrupt
+
+    def release(self) -> None:
+        """Leave the callbacks; raise the interrupt that arrived meanwhile."""
+        self.in_callbacks = False
+        if self.pending:
+            self.pending = False
+            raise KeyboardInterrupt
+
+
+_interrupts = _InterruptGate()
+
+
 def _require_context() -> _Context:
     if _context is None or _context.shut_down:
         raise BackendError('init() has not been called, or the context was shut down')
@@ -175,8 +204,8 @@ def init(*, args: Sequence[str] | None = None, domain_id: int | None = None) -> 
     _context = _Context(args, domain_id)
     # As rclpy does: SIGINT (and SIGTERM) end spin() even where a shell started us with SIGINT ignored.
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-        signal.signal(signal.SIGTERM, signal.default_int_handler)
+        signal.signal(signal.SIGINT, _interrupts.on_signal)
+        signal.signal(signal.SIGTERM, _interrupts.on_signal)
 
 
 def ok() -> bool:
@@ -584,12 +613,16 @@ def spin_once(node: Node, *, timeout_sec: float | None = None) -> None:
     wait_ns = max(0, min([limit, *pending]))
     if wait_ns > 0:
         context.waitset.wait(wait_ns)
-    for subscription in list(node.subscriptions):
-        _dispatch(subscription)
-    for timer in list(node.timers):
-        due = timer.due_in()
-        if due is not None and due <= 0:
-            timer.fire()
+    _interrupts.in_callbacks = True
+    try:
+        for subscription in list(node.subscriptions):
+            _dispatch(subscription)
+        for timer in list(node.timers):
+            due = timer.due_in()
+            if due is not None and due <= 0:
+                timer.fire()
+    finally:
+        _interrupts.release()
     if context.shut_down:
         raise ExternalShutdownException('context shut down')
 

@@ -1,0 +1,47 @@
+"""The DDS backend's spin: signals end it between callbacks, never inside one."""
+
+from __future__ import annotations
+
+import os
+import signal
+from collections.abc import Callable
+
+import pytest
+
+from shark_backend.dds import node as dds
+
+
+def test_sigint_inside_a_callback_waits_for_it_to_finish(ros_init: Callable[..., None]) -> None:
+    ros_init()
+    node = dds.Node('interrupted')
+    steps: list[str] = []
+
+    def callback() -> None:
+        steps.append('started')
+        os.kill(os.getpid(), signal.SIGINT)  # the handler runs at the next bytecode, inside this callback
+        steps.extend('work' for _ in range(1000))
+        steps.append('finished')
+
+    node.create_timer(0.0, callback)
+    with pytest.raises(KeyboardInterrupt):
+        dds.spin_once(node, timeout_sec=0.1)
+    assert steps[0] == 'started'
+    assert steps[-1] == 'finished'
+    assert len(steps) == 1002
+    node.destroy_node()
+
+
+def test_sigint_outside_callbacks_interrupts_at_once(ros_init: Callable[..., None]) -> None:
+    ros_init()
+    node = dds.Node('idle')
+    done: list[int] = []
+
+    def outside_any_callback() -> None:
+        os.kill(os.getpid(), signal.SIGINT)
+        done.extend(range(1000))
+
+    with pytest.raises(KeyboardInterrupt):
+        outside_any_callback()
+    assert len(done) < 1000
+    dds.spin_once(node, timeout_sec=0.01)  # nothing was left pending for the next spin
+    node.destroy_node()
