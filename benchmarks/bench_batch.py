@@ -41,26 +41,29 @@ def _inputs(n: int) -> dict[str, np.ndarray]:
     return {
         'states': np.zeros((n, 12)),
         'gait_states': np.zeros((n, gait.N_GAIT_STATE)),
+        'servos': np.zeros((n, 5, 5)),
         'prm': np.tile(pack(params), (n, 1)),
         'commands': np.column_stack([rng.uniform(0.2, 1.2, n), rng.uniform(-0.2, 0.2, n), np.ones(n)]),
         'law': gait.law_vector(params.gait, params.joint_servo),
         'fins': np.full((n, 2), 0.1),
         'x_w': np.zeros(n),
         'mask': np.tile(DofSet.FULL.mask, (n, 1)),
+        'servo_limits': np.zeros((5, 3)),
+        'frame': np.zeros(n, dtype=np.int64),  # kinematic joints: the paper's model, as the reproduction runs
     }
 
 
 def batch_rate(n: int, budget_s: float = 2.0) -> float:
     """Case-steps/s of the compiled, threaded batch runner for ``n`` vehicles."""
     a = _inputs(n)
-    args = (a['prm'], a['commands'], a['law'], a['fins'], a['x_w'], a['mask'], DT)
-    states, gait_states = _advance(a['states'], a['gait_states'], *args, 10)  # compile and warm up
+    args = (a['prm'], a['commands'], a['law'], a['fins'], a['x_w'], a['mask'], a['servo_limits'], a['frame'], 0, DT)
+    states, gait_states, servos = _advance(a['states'], a['gait_states'], a['servos'], *args, 10)  # compile, warm up
     steps = max(10, int(2e5 / n))
     best = 0.0
     deadline = time.perf_counter() + budget_s
     while True:
         start = time.perf_counter()
-        states, gait_states = _advance(states, gait_states, *args, steps)
+        states, gait_states, servos = _advance(states, gait_states, servos, *args, steps)
         elapsed = time.perf_counter() - start
         best = max(best, n * steps / elapsed)
         if time.perf_counter() > deadline:
