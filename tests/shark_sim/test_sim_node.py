@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -73,3 +74,45 @@ def test_start_up_parameters_are_refused_at_run_time(sim: Any) -> None:
     (result,) = sim.set_parameters([Parameter('rate_hz', value=50.0)])
     assert not result.successful
     assert result.reason == 'rate_hz: 50.0 is outside [100.0, 10000.0]'
+
+
+def _setpoint(names: tuple[str, ...], stamp: float) -> Any:
+    from shark_backend import message
+
+    msg = message('sensor_msgs/msg/JointState')()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(stamp), round(stamp % 1 * 1e9)
+    msg.name = list(names)
+    msg.position = [0.0] * len(names)
+    msg.velocity = [0.0] * len(names)
+    return msg
+
+
+def test_lockstep_holds_each_frame_until_its_setpoints_come(ros_init: Callable[..., None],
+                                                            params: SharkParameters) -> None:
+    from shark_sim.sim_node import FIN_JOINTS, TAIL_JOINTS, SimNode
+
+    ros_init('-p', 'real_time:=false', '-p', 'lockstep:=true', '-p', 'lockstep_timeout:=0.05')
+    sim = SimNode()
+    frame = 1.0 / params.joint_servo.update_rate
+    try:
+        for _ in range(5):
+            sim._tick()
+        assert sim.sim_time == pytest.approx(0.05), 'no controller yet: free-running'
+        sim._on_tail(_setpoint(TAIL_JOINTS, 0.05))
+        sim._on_fins(_setpoint(FIN_JOINTS, 0.05))
+        for _ in range(10):
+            sim._tick()
+        assert sim.sim_time == pytest.approx(0.05 + frame), 'held at the next frame'
+        sim._on_tail(_setpoint(TAIL_JOINTS, 0.05 + frame))
+        sim._tick()
+        assert sim.sim_time == pytest.approx(0.05 + frame), 'the fins of that frame are still missing'
+        sim._on_fins(_setpoint(FIN_JOINTS, 0.05 + frame))
+        for _ in range(10):
+            sim._tick()
+        assert sim.sim_time == pytest.approx(0.05 + 2 * frame)
+        sim._tick()
+        time.sleep(0.06)
+        sim._tick()
+        assert sim.sim_time > 0.05 + 2 * frame, 'past the timeout it runs on without the controller'
+    finally:
+        sim.destroy_node()

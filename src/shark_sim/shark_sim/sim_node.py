@@ -137,6 +137,12 @@ class SimNode(Node):
         self.declare_parameter('max_real_time_factor', 0.0, _range(
             0.0, 1000.0, 'free-running: at most this many sim seconds per wall second (0: unlimited), so a '
             'loaded machine cannot leave the controllers behind'))
+        self.declare_parameter('lockstep', False, ParameterDescriptor(
+            description='free-running: hold sim time at each servo frame until the tail and fin setpoints for '
+            'it arrive, so a run is the same however loaded the machine; engages with the first setpoints and '
+            'needs them at least once per frame (joint_servo.update_rate)'))
+        self.declare_parameter('lockstep_timeout', 1.0, _range(
+            0.01, 60.0, 'lockstep: wall seconds to wait for a frame\'s setpoints before running on without them'))
         self.declare_parameter('joint_state_rate', 50.0, _range(1.0, 1000.0, 'joint_states, odom and tf rate, Hz'))
         self.declare_parameter('robot_parameters', '', ParameterDescriptor(
             description='robot parameter file; empty for the packaged one'))
@@ -152,6 +158,15 @@ class SimNode(Node):
         self._duration = float(self.get_parameter('duration').value)
         self._max_factor = float(self.get_parameter('max_real_time_factor').value)
         self._wall_start = time.monotonic()
+        self._lockstep = bool(self.get_parameter('lockstep').value)
+        if self._lockstep and self._real_time:
+            self.get_logger().warning('lockstep applies to a free-running sim only (real_time false); ignored')
+            self._lockstep = False
+        self._lockstep_timeout = float(self.get_parameter('lockstep_timeout').value)
+        self._frame = 1.0 / self._params.joint_servo.update_rate
+        # Sim time (s) of the newest tail and fin setpoints; None until each first arrives.
+        self._setpoint_stamps: dict[str, float | None] = {'tail': None, 'fins': None}
+        self._held_since: float | None = None
         state = np.zeros(dyn.N_STATE)
         state[2] = float(self.get_parameter('initial_depth').value)
         self._vehicle = Vehicle(self._params, state=state)
@@ -240,11 +255,13 @@ class SimNode(Node):
         command = self._joint_command(msg, TAIL_JOINTS, self._params.joint_servo.angle_limit, 'tail/setpoint')
         if command is not None:
             self._servos = servo.with_setpoint(self._servos, TAIL, command[0], command[1])
+            self._setpoint_stamps['tail'] = _seconds(msg.header.stamp)
 
     def _on_fins(self, msg: Any) -> None:
         command = self._joint_command(msg, FIN_JOINTS, self._params.fin_servo.angle_limit, 'fins/setpoint')
         if command is not None:
             self._servos = servo.with_setpoint(self._servos, FINS, command[0], command[1])
+            self._setpoint_stamps['fins'] = _seconds(msg.header.stamp)
 
     def _on_weight(self, msg: Any) -> None:
         travel = self._params.barycenter.travel
@@ -275,7 +292,9 @@ class SimNode(Node):
         elif self._max_factor and self.sim_time >= self._max_factor * (time.monotonic() - self._wall_start):
             return
         else:
-            steps = self._steps_per_tick
+            steps = self._steps_per_tick if not self._lockstep else self._lockstep_steps()
+            if steps == 0:
+                return
         for _ in range(steps):
             self._step()
             if self._diverged:
@@ -285,6 +304,29 @@ class SimNode(Node):
         if self._duration and self.sim_time >= self._duration:
             self.get_logger().info(f'reached the duration of {self._duration:g} s of sim time; stopping')
             ros.try_shutdown()
+
+    def _lockstep_steps(self) -> int:
+        """Steps this tick may take: up to the next servo frame, none while its setpoints are missing."""
+        tail, fins = self._setpoint_stamps['tail'], self._setpoint_stamps['fins']
+        if tail is None or fins is None:
+            return self._steps_per_tick  # no controller yet: nothing to wait for
+        hold = min(tail, fins) - self._start_ns / _NS + self._frame
+        steps = min(self._steps_per_tick, round((hold - self.sim_time) / self._dt))
+        if steps > 0:
+            self._held_since = None
+            return steps
+        now = time.monotonic()
+        if self._held_since is None:
+            self._held_since = now
+        elif now - self._held_since > self._lockstep_timeout:
+            # The controller stopped (or never sends fins): run on, and lock again on its next setpoints.
+            self.get_logger().warning(
+                f'lockstep: no setpoints for the frame at {hold:.3f} s within {self._lockstep_timeout:g} s; '
+                'running on without them')
+            self._setpoint_stamps = {'tail': None, 'fins': None}
+            self._held_since = None
+            return self._steps_per_tick
+        return 0
 
     def _kinematics(self) -> np.ndarray:
         """Tail joint angles, rates and accelerations (9,) from the servos."""
@@ -419,6 +461,11 @@ class SimNode(Node):
         transforms = [self._transform(stamp, j.parent, j.child, j.xyz, self._origin_quaternions[j.name])
                       for j in self._joints if j.kind == 'fixed']
         self._tf_static_pub.publish(TFMessage(transforms=transforms))
+
+
+def _seconds(stamp: Any) -> float:
+    """A builtin_interfaces/Time as seconds."""
+    return float(stamp.sec) + float(stamp.nanosec) * 1e-9
 
 
 def main(args: list[str] | None = None) -> int:
