@@ -1,4 +1,4 @@
-"""shark-sweep end to end: one recorded, analyzed bag per case, set beside the batch model."""
+"""shark-sweep end to end: one recorded, analyzed bag per case, agreeing with the batch model."""
 
 from __future__ import annotations
 
@@ -14,9 +14,10 @@ pytestmark = pytest.mark.slow
 
 def test_sweep_records_analyzes_and_compares(tmp_path: Path, dds_env: dict[str, str]) -> None:
     env = {**dds_env, 'ROS_DOMAIN_ID': str(int(dds_env['ROS_DOMAIN_ID']) + 7)}
-    done = subprocess.run([sys.executable, '-m', 'shark_bag.sweep', '--frequencies', '0.8', '1.2', '--duration',
-                           '25', '--out', str(tmp_path)], env=env, capture_output=True, text=True, timeout=400,
-                          check=False)
+    # A diving turn: every metric the sweep compares is well away from zero.
+    done = subprocess.run([sys.executable, '-m', 'shark_bag.sweep', '--frequencies', '0.8', '1.2', '--offsets', '8',
+                           '--fins', '20', '--out', str(tmp_path)], env=env, capture_output=True, text=True,
+                          timeout=400, check=False)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     result = json.loads((tmp_path / 'sweep.json').read_text())
     assert result['swept'] == 'frequency_hz'
@@ -27,5 +28,9 @@ def test_sweep_records_analyzes_and_compares(tmp_path: Path, dds_env: dict[str, 
     assert speeds[1] > speeds[0], 'faster beats swim faster through the graph too'
     for case in result['cases']:
         assert case['batch']['mean_speed_m_s'] > 0.3
-        assert case['relative_difference']['mean_speed_m_s'] == pytest.approx(
-            (case['graph']['mean_speed_m_s'] - case['batch']['mean_speed_m_s']) / case['batch']['mean_speed_m_s'])
+        assert case['batch']['yaw_rate_deg_s'] > 1.0
+        assert case['batch']['diving_velocity_m_s'] > 0.05
+        for metric, difference in case['relative_difference'].items():
+            assert difference == pytest.approx(
+                (case['graph'][metric] - case['batch'][metric]) / case['batch'][metric])
+            assert abs(difference) < 0.02, f'{metric} at {case["frequency_hz"]} Hz: graph vs batch {difference:+.2%}'

@@ -4,7 +4,10 @@ For each case (frequency, offset, fin angle) it launches the graph free-running 
 sim time with a recorder, commands the gait once the clock runs, lets ``--duration``
 seconds of sim time pass, stops the graph, then analyzes every bag with
 shark-analyze's metrics and sets them beside the batch model's for the same case
-(full 6-DOF, same start depth, same averaging window).
+(full 6-DOF, same start depth, same averaging window). The batch runs each case
+twice: with the graph's actuation (gait setpoints once per servo frame, followed by
+the servo model), which the graph must match, and with the paper's kinematic
+joints, whose difference from the first is the servos' own effect.
 """
 
 from __future__ import annotations
@@ -26,19 +29,27 @@ import yaml
 from shark_backend import Node, message, qos_profile_sensor_data, ros
 from shark_bag.analyze import analyze, plot_sweep
 from shark_description.parameters import SharkParameters, load_parameters
-from shark_sim.batch import Case, simulate
+from shark_sim.batch import Actuation, Case, simulate
 from shark_sim.launcher import NODES, Graph, NodeProcess
 from shark_sim.model.vehicle import DofSet
 
-INITIAL_DEPTH = 10.0  # m: deep enough that no case reaches the surface or the seabed
-SETTLE = 10.0  # s skipped at the start of each case before averaging
+INITIAL_DEPTH = 40.0  # m: the slowest climb and the steepest dive in 100 s stay clear of surface and seabed
+SEABED_DEPTH = 200.0  # m
+GROUND_TRUTH_RATE = 250.0  # Hz, odometry in the sweep's bags and the batch's sampling
+# Near zero a relative difference says nothing: below these magnitudes (SI units of each
+# metric, deg/s for the yaw rate) a batch figure counts as zero and only the absolute
+# difference is reported.
+ZERO = {'mean_speed_m_s': 0.01, 'yaw_rate_deg_s': 0.1, 'diving_velocity_m_s': 0.01}
 
 
 def case_params(path: Path) -> Path:
     """The node parameter file for sweep runs."""
+    # Ground truth at five samples per 50 Hz servo frame: at one sample per frame it would always catch
+    # the frame's ripple (about 3 % of the yaw rate) at one phase, and the averages would carry that bias.
     document = {
-        'sim_node': {'ros__parameters': {'rate_hz': 1000.0, 'real_time': False, 'seed': 1, 'seabed_depth': 100.0,
-                                         'initial_depth': INITIAL_DEPTH, 'max_real_time_factor': 10.0}},
+        'sim_node': {'ros__parameters': {'rate_hz': 1000.0, 'real_time': False, 'seed': 1, 'seabed_depth': SEABED_DEPTH,
+                                         'initial_depth': INITIAL_DEPTH, 'max_real_time_factor': 10.0, 'lockstep': True,
+                                         'joint_state_rate': GROUND_TRUTH_RATE}},
         'gait_node': {'ros__parameters': {'update_rate': 50.0}},
         'barycenter_node': {'ros__parameters': {'update_rate': 100.0}},
     }
@@ -66,6 +77,14 @@ class Commander:
         self.now.append(msg.clock.sec + msg.clock.nanosec * 1e-9)
 
 
+def _check_running(graph: Graph, bag: Path) -> None:
+    """Raise at once when a node of the case's graph has ended."""
+    ended = graph.poll()
+    if ended:
+        raise RuntimeError(f'{bag.name}: {", ".join(f"{n} exited with {c}" for n, c in ended.items())} '
+                           'before the case was done')
+
+
 def run_case(bag: Path, params_file: Path, frequency: float, offset: float, fin: float, duration: float,
              commander: Commander, env: dict[str, str]) -> None:
     """One case through the graph, recorded into ``bag``."""
@@ -81,6 +100,7 @@ def run_case(bag: Path, params_file: Path, frequency: float, offset: float, fin:
         # starts, and the batch model, commanded at t = 0, would be compared with a late start.
         while (commander.setpoints < 5 or commander.publisher.get_subscription_count() < 2) \
                 and time.monotonic() < deadline:
+            _check_running(graph, bag)
             ros.spin_once(node, timeout_sec=0.05)
         if not now:
             raise RuntimeError(f'{bag.name}: the simulator never published /clock')
@@ -89,6 +109,7 @@ def run_case(bag: Path, params_file: Path, frequency: float, offset: float, fin:
         start = now[-1]
         commander.publisher.publish(command)
         while now[-1] < start + duration:
+            _check_running(graph, bag)
             if time.monotonic() > deadline + duration * 2:
                 raise RuntimeError(f'{bag.name}: sim time stalled at {now[-1]:.1f} s')
             ros.spin_once(node, timeout_sec=0.05)
@@ -98,15 +119,19 @@ def run_case(bag: Path, params_file: Path, frequency: float, offset: float, fin:
         raise RuntimeError(f'{bag.name}: nodes exited with {codes}')
 
 
-def batch_metrics(params: SharkParameters, cases: list[tuple[float, float, float]], duration: float
-                  ) -> list[dict[str, float]]:
-    """The batch model's metrics for the same cases and averaging window."""
-    batch = simulate(params, [Case(f'{i}', f, o, a, DofSet.FULL, initial_depth=INITIAL_DEPTH)
-                              for i, (f, o, a) in enumerate(cases)], duration)
+def batch_metrics(params: SharkParameters, cases: list[tuple[float, float, float]], duration: float,
+                  settle: float, actuation: Actuation) -> list[dict[str, float]]:
+    """The batch model's metrics for the same cases and averaging window.
+
+    Sampled at the rate of the sweep's ground truth, so the means take in the same
+    phases of the servo frame.
+    """
+    batch = simulate(params, [Case(f'{i}', f, o, a, DofSet.FULL, initial_depth=INITIAL_DEPTH, actuation=actuation)
+                              for i, (f, o, a) in enumerate(cases)], duration, sample_period=1.0 / GROUND_TRUTH_RATE)
     out = []
     for i, (f, _, _) in enumerate(cases):
         t, x = batch.t, batch.x[i]
-        periods = math.floor((duration - SETTLE) * f)
+        periods = math.floor((duration - settle) * f)
         window = t > duration - periods / f
         speed = np.hypot(x[window, 6], x[window, 7])
         out.append({'mean_speed_m_s': float(np.mean(speed)),
@@ -115,15 +140,32 @@ def batch_metrics(params: SharkParameters, cases: list[tuple[float, float, float
     return out
 
 
+def relative(value: dict[str, float], reference: dict[str, float]) -> dict[str, float]:
+    """(value - reference) / |reference| per metric; NaN where the reference is about zero (``ZERO``)."""
+    return {k: (value[k] - reference[k]) / abs(reference[k]) if abs(reference[k]) > ZERO[k] else math.nan
+            for k in reference}
+
+
+def percent(differences: dict[str, float]) -> str:
+    """The finite relative differences as signed percentages."""
+    return ', '.join(f'{k} {100 * v:+.2f} %' for k, v in differences.items() if math.isfinite(v))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point."""
     parser = argparse.ArgumentParser(prog='shark-sweep', description=__doc__.splitlines()[0])
     parser.add_argument('--frequencies', type=float, nargs='+', default=[1.0], help='Hz')
     parser.add_argument('--offsets', type=float, nargs='+', default=[0.0], help='deg')
     parser.add_argument('--fins', type=float, nargs='+', default=[0.0], help='deg')
-    parser.add_argument('--duration', type=float, default=40.0, help='sim seconds per case')
+    parser.add_argument('--duration', type=float, default=70.0, help='sim seconds per case')
+    parser.add_argument('--settle', type=float, default=40.0,
+                        help='sim seconds skipped before averaging: the pitch, and with it the dive, settles slowly')
     parser.add_argument('--out', type=Path, default=Path('out/sweep'))
     args = parser.parse_args(argv)
+    shortest = 2.0 / min(args.frequencies)
+    if not 0.0 <= args.settle <= args.duration - shortest:
+        parser.error(f'--settle: must be from 0 to --duration minus two periods of the slowest beat '
+                     f'({args.duration - shortest:g} s), got {args.settle:g} s')
     params = load_parameters()
     cases = [(f, math.radians(o), math.radians(a))
              for f, o, a in itertools.product(args.frequencies, args.offsets, args.fins)]
@@ -132,32 +174,37 @@ def main(argv: Sequence[str] | None = None) -> int:
     params_file = case_params(args.out / 'sweep_params.yaml')
     ros.init(args=['shark-sweep'])
     commander = Commander()
-    bags = []
+    bags = [bags_dir / f'case_{i:03d}_f{f:g}_o{math.degrees(o):g}_a{math.degrees(a):g}'
+            for i, (f, o, a) in enumerate(cases)]
+    taken = [bag for bag in bags if bag.exists()]
+    if taken:
+        print(f'shark-sweep: --out {args.out}: {len(taken)} case bags exist already ({taken[0]}, ...); '
+              'rosbag2 never overwrites a bag, so choose a new --out', file=sys.stderr)
+        return 2
     try:
-        for i, (f, o, a) in enumerate(cases):
-            bag = bags_dir / f'case_{i:03d}_f{f:g}_o{math.degrees(o):g}_a{math.degrees(a):g}'
+        for i, ((f, o, a), bag) in enumerate(zip(cases, bags, strict=True)):
             print(f'case {i + 1}/{len(cases)}: {bag.name}', flush=True)
             run_case(bag, params_file, f, o, a, args.duration, commander, dict(os.environ))
-            bags.append(bag)
     finally:
         commander.node.destroy_node()
         ros.try_shutdown()
-    results = [analyze(bag, params, SETTLE) for bag in bags]
-    reference = batch_metrics(params, cases, args.duration)
+    results = [analyze(bag, params, args.settle) for bag in bags]
+    reference = batch_metrics(params, cases, args.duration, args.settle, Actuation.SERVO)
+    kinematic = batch_metrics(params, cases, args.duration, args.settle, Actuation.KINEMATIC)
     rows: list[dict[str, Any]] = []
-    for (f, o, a), result, batch in zip(cases, results, reference, strict=True):
-        graph = result['segments'][-1]['ground_truth']
+    for (f, o, a), result, batch, ideal in zip(cases, results, reference, kinematic, strict=True):
+        graph = {k: result['segments'][-1]['ground_truth'][k] for k in batch}
         rows.append({'frequency_hz': f, 'offset_deg': math.degrees(o), 'fin_angle_deg': math.degrees(a),
-                     'graph': {k: graph[k] for k in batch}, 'batch': batch,
-                     'relative_difference': {k: (graph[k] - batch[k]) / abs(batch[k]) if abs(batch[k]) > 1e-6
-                                             else math.nan for k in batch}})
+                     'graph': graph, 'batch': batch, 'batch_kinematic_joints': ideal,
+                     'relative_difference': relative(graph, batch),
+                     'absolute_difference': {k: graph[k] - batch[k] for k in batch},
+                     'servo_effect': relative(batch, ideal)})
     swept = plot_sweep(results, args.out / 'sweep.png') if len(results) > 1 else None
     (args.out / 'sweep.json').write_text(json.dumps({'swept': swept, 'cases': rows}, indent=2), encoding='utf-8')
     for row in rows:
-        diffs = ', '.join(f'{k} {100 * v:+.1f} %' for k, v in row['relative_difference'].items()
-                          if math.isfinite(v))
         print(f'f {row["frequency_hz"]:g} Hz, offset {row["offset_deg"]:g} deg, fin {row["fin_angle_deg"]:g} deg: '
-              f'graph vs batch {diffs}')
+              f'graph vs batch {percent(row["relative_difference"])}; '
+              f'servos vs kinematic joints {percent(row["servo_effect"])}')
     print(f'wrote {args.out}/sweep.json')
     return 0
 
