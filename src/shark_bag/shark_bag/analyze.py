@@ -27,13 +27,15 @@ from numpy.typing import NDArray
 from rosbags.rosbag2 import Reader
 
 from shark_backend.dds.messages import typestore
+from shark_bag.columns import decode_columns
 from shark_bag.errors import BagError
 from shark_description.parameters import SharkParameters, load_parameters
 from shark_sim import metrics
 from shark_sim.reproduce import finite_or_none
 
 FloatArray = NDArray[np.float64]
-TOPICS = ('/odom', '/imu/data', '/depth/pressure', '/gait/command')
+TOPICS = {'/odom': 'nav_msgs/msg/Odometry', '/imu/data': 'sensor_msgs/msg/Imu',
+          '/depth/pressure': 'sensor_msgs/msg/FluidPressure', '/gait/command': 'shark_interfaces/msg/GaitCommand'}
 TURNING_YAW_RATE_DEG_S = 1.0  # below this a segment counts as straight: no circle is fitted
 
 
@@ -58,55 +60,73 @@ def _stamp(msg: Any) -> float:
     return float(msg.header.stamp.sec) + float(msg.header.stamp.nanosec) * 1e-9
 
 
-def euler(x: float, y: float, z: float, w: float) -> tuple[float, float, float]:
-    """Roll, pitch, yaw (rad) of a quaternion, zyx convention."""
-    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return roll, pitch, yaw
+def euler(x: FloatArray, y: FloatArray, z: FloatArray, w: FloatArray) -> FloatArray:
+    """Roll, pitch, yaw (rad), (N, 3), of N quaternions, zyx convention."""
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.column_stack([roll, pitch, yaw])
+
+
+_ODOM = ('header.stamp.sec', 'header.stamp.nanosec', 'pose.pose.position.x', 'pose.pose.position.y',
+         'pose.pose.position.z', 'pose.pose.orientation.x', 'pose.pose.orientation.y', 'pose.pose.orientation.z',
+         'pose.pose.orientation.w', 'twist.twist.linear.x', 'twist.twist.linear.y', 'twist.twist.linear.z',
+         'twist.twist.angular.z')
+_IMU = ('header.stamp.sec', 'header.stamp.nanosec', 'orientation.x', 'orientation.y', 'orientation.z',
+        'orientation.w', 'angular_velocity.z')
+_PRESSURE = ('header.stamp.sec', 'header.stamp.nanosec', 'fluid_pressure')
+
+
+def _seconds(columns: dict[str, NDArray[Any]]) -> FloatArray:
+    return columns['header.stamp.sec'].astype(np.float64) + columns['header.stamp.nanosec'] * 1e-9
 
 
 def load(bag: Path) -> BagData:
     """Decode the topics the analysis uses from one bag folder."""
     store = typestore()
-    rows: dict[str, list[Any]] = {topic: [] for topic in TOPICS}
-    log_to_stamp: list[tuple[int, float]] = []
+    raws: dict[str, list[bytes]] = {topic: [] for topic in TOPICS}
+    log_times: dict[str, list[int]] = {topic: [] for topic in TOPICS}
     try:
         with Reader(bag) as reader:
             wanted = [c for c in reader.connections if c.topic in TOPICS]
+            for connection in wanted:
+                if connection.msgtype != TOPICS[connection.topic]:
+                    raise BagError(f'{bag}: {connection.topic} is {connection.msgtype}, '
+                                   f'expected {TOPICS[connection.topic]}')
             for connection, log_time, raw in reader.messages(connections=wanted):
-                msg = store.deserialize_cdr(raw, connection.msgtype)
-                rows[connection.topic].append((log_time, msg))
-                if connection.topic == '/odom':
-                    log_to_stamp.append((log_time, _stamp(msg)))
+                raws[connection.topic].append(raw)
+                log_times[connection.topic].append(log_time)
+        odom = decode_columns(store, TOPICS['/odom'], raws['/odom'], _ODOM)
+        imu = decode_columns(store, TOPICS['/imu/data'], raws['/imu/data'], _IMU)
+        pressure = decode_columns(store, TOPICS['/depth/pressure'], raws['/depth/pressure'], _PRESSURE)
+        gait: list[Any] = [store.deserialize_cdr(raw, TOPICS['/gait/command']) for raw in raws['/gait/command']]
+    except BagError:
+        raise
     except Exception as err:  # rosbags raises its own error kinds for unreadable bags
         raise BagError(f'{bag}: cannot read the bag: {err}') from err
-    if len(rows['/odom']) < 2:
-        raise BagError(f'{bag}: needs /odom to analyze, found {len(rows["/odom"])} messages')
-    odom = [m for _, m in rows['/odom']]
-    attitude = np.array([euler(m.pose.pose.orientation.x, m.pose.pose.orientation.y, m.pose.pose.orientation.z,
-                               m.pose.pose.orientation.w) for m in odom])
-    imu = [m for _, m in rows['/imu/data']]
-    logs = np.array([log for log, _ in log_to_stamp], dtype=np.float64)
-    stamps = np.array([s for _, s in log_to_stamp])
+    if len(raws['/odom']) < 2:
+        raise BagError(f'{bag}: needs /odom to analyze, found {len(raws["/odom"])} messages')
+    odom_t = _seconds(odom)
+    logs = np.array(log_times['/odom'], dtype=np.float64)
     commands = []
-    for log_time, msg in rows['/gait/command']:
+    for log_time, msg in zip(log_times['/gait/command'], gait, strict=True):
         when = _stamp(msg) if msg.header.stamp.sec or msg.header.stamp.nanosec else float(
-            np.interp(log_time, logs, stamps))  # unstamped: place it by receive time
+            np.interp(log_time, logs, odom_t))  # unstamped: place it by receive time
         commands.append((when, float(msg.frequency), float(msg.offset), float(msg.pectoral_fin_angle),
                          bool(msg.enable)))
+    quaternion = [odom[f'pose.pose.orientation.{axis}'] for axis in 'xyzw']
+    imu_quaternion = [imu[f'orientation.{axis}'] for axis in 'xyzw']
     return BagData(
-        odom_t=np.array([_stamp(m) for m in odom]),
-        position=np.array([[m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z] for m in odom]),
-        velocity=np.array([[m.twist.twist.linear.x, m.twist.twist.linear.y, m.twist.twist.linear.z] for m in odom]),
-        yaw_rate=np.array([m.twist.twist.angular.z for m in odom]),
-        attitude=attitude,
-        imu_t=np.array([_stamp(m) for m in imu]),
-        imu_yaw=np.unwrap([euler(m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w)[2]
-                           for m in imu]) if imu else np.zeros(0),
-        imu_rate=np.array([m.angular_velocity.z for m in imu]),
-        pressure_t=np.array([_stamp(m) for _, m in rows['/depth/pressure']]),
-        pressure=np.array([m.fluid_pressure for _, m in rows['/depth/pressure']]),
+        odom_t=odom_t,
+        position=np.column_stack([odom[f'pose.pose.position.{axis}'] for axis in 'xyz']),
+        velocity=np.column_stack([odom[f'twist.twist.linear.{axis}'] for axis in 'xyz']),
+        yaw_rate=odom['twist.twist.angular.z'],
+        attitude=euler(*quaternion),
+        imu_t=_seconds(imu),
+        imu_yaw=np.unwrap(euler(*imu_quaternion)[:, 2]) if raws['/imu/data'] else np.zeros(0),
+        imu_rate=imu['angular_velocity.z'],
+        pressure_t=_seconds(pressure),
+        pressure=pressure['fluid_pressure'],
         commands=sorted(commands),
     )
 
