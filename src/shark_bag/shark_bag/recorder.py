@@ -32,7 +32,7 @@ from shark_bag.bag import CHUNK_SIZE, BagWriter, TopicRecord, create_bag, qos_di
 from shark_bag.errors import BagError
 from shark_bag.schema import ros2_msgdef
 
-HISTORY_DEPTH = 1000  # per topic: a second of the fastest topic's bursts
+HISTORY_DEPTH = 10_000  # per topic: 100 ms at 100k messages/s, more than a chunk write or a GC pause takes
 
 
 def default_bag_name() -> str:
