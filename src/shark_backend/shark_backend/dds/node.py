@@ -297,7 +297,8 @@ class Subscription:
 
     def take(self) -> list[tuple[bytes, dict[str, int]]]:
         """Raw samples waiting: CDR bytes and rclpy's message info (source and receive time, ns)."""
-        got = ddspy_take(self._reader._ref, _ANY, 256)
+        # All the reader's history can hold in one call: a smaller batch caps a fast topic's rate.
+        got = ddspy_take(self._reader._ref, _ANY, max(self.qos_profile.depth, 256))
         if isinstance(got, int):
             raise BackendError(f'take on {self.topic_name} failed with DDS return code {got}')
         received = time.time_ns()
@@ -346,6 +347,14 @@ class Timer:
 
     def cancel(self) -> None:
         self.cancelled = True
+
+    def reset(self) -> None:
+        """Run again (after cancel), a full period from now."""
+        self.cancelled = False
+        self._next = None
+
+    def is_canceled(self) -> bool:
+        return self.cancelled
 
 
 class Logger:
