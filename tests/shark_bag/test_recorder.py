@@ -138,3 +138,26 @@ def test_unwritable_folder_is_a_clear_error(graph: dict[str, str], tmp_path: Pat
     assert recorder.returncode == 2
     assert 'cannot create the bag' in out
     assert 'Traceback' not in out
+
+
+def test_counts_equal_what_the_simulator_published(dds_env: dict[str, str], tmp_path: Path) -> None:
+    env = {**dds_env, 'ROS_DOMAIN_ID': str(int(dds_env['ROS_DOMAIN_ID']) + 8)}
+    bag = tmp_path / 'counted'
+    recorder = start('shark_bag.recorder', env, '-p', f'output:={bag}')
+    try:
+        # The sim holds at t = 0 long enough for the recorder to find and subscribe to every topic.
+        sim = start('shark_sim.sim_node', env, '-p', 'real_time:=false', '-p', 'duration:=4.0',
+                    '-p', 'start_delay:=3.0', '-p', 'max_real_time_factor:=4.0')
+        out, _ = sim.communicate(timeout=60)
+        assert sim.returncode == 0, out
+        time.sleep(1.0)  # the last messages reach the recorder
+    finally:
+        recorded = stop(recorder)
+    assert recorder.returncode == 0, recorded
+    summary = out.split('Published: ', 1)[1].splitlines()[0]
+    published = {topic: int(count) for topic, count in (item.rsplit(' ', 1) for item in summary.split(', '))}
+    assert {'/imu/data', '/odom', '/tf', '/clock', '/depth/pressure', '/altimeter/range'} <= set(published)
+    assert published['/clock'] == 400  # 4 s of sim time, one clock per 10 ms tick
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    counts = {t['topic_metadata']['name']: t['message_count'] for t in meta['topics_with_message_count']}
+    assert {topic: counts.get(topic, 0) for topic in published} == published

@@ -103,15 +103,19 @@ def test_lockstep_holds_each_frame_until_its_setpoints_come(ros_init: Callable[.
         for _ in range(10):
             sim._tick()
         assert sim.sim_time == pytest.approx(0.05 + frame), 'held at the next frame'
+        assert sim._step_timer.is_canceled(), 'held, the step timer is off: spinning idles'
         sim._on_tail(_setpoint(TAIL_JOINTS, 0.05 + frame))
-        sim._tick()
-        assert sim.sim_time == pytest.approx(0.05 + frame), 'the fins of that frame are still missing'
+        assert sim._step_timer.is_canceled(), 'the fins of that frame are still missing'
         sim._on_fins(_setpoint(FIN_JOINTS, 0.05 + frame))
+        assert not sim._step_timer.is_canceled()
         for _ in range(10):
             sim._tick()
         assert sim.sim_time == pytest.approx(0.05 + 2 * frame)
-        sim._tick()
+        sim._lockstep_watchdog()
+        assert sim._step_timer.is_canceled(), 'within the timeout it keeps waiting'
         time.sleep(0.06)
+        sim._lockstep_watchdog()
+        assert not sim._step_timer.is_canceled()
         sim._tick()
         assert sim.sim_time > 0.05 + 2 * frame, 'past the timeout it runs on without the controller'
     finally:

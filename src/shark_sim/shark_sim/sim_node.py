@@ -121,6 +121,19 @@ def _range(low: float, high: float, text: str) -> Any:
         from_value=low, to_value=high, step=0.0)])
 
 
+class _Counted:
+    """A publisher that counts what it sends, so a run can say what it published."""
+
+    def __init__(self, publisher: Any) -> None:
+        self._publisher = publisher
+        self.topic_name: str = publisher.topic_name
+        self.count = 0
+
+    def publish(self, msg: Any) -> None:
+        self._publisher.publish(msg)
+        self.count += 1
+
+
 class SimNode(Node):
     """The simulator of one shark."""
 
@@ -137,6 +150,9 @@ class SimNode(Node):
         self.declare_parameter('max_real_time_factor', 0.0, _range(
             0.0, 1000.0, 'free-running: at most this many sim seconds per wall second (0: unlimited), so a '
             'loaded machine cannot leave the controllers behind'))
+        self.declare_parameter('start_delay', 0.0, _range(
+            0.0, 60.0, 'free-running: wall seconds to hold sim time at 0 before the first step, so that '
+            'recorders and tools have found the topics'))
         self.declare_parameter('lockstep', False, ParameterDescriptor(
             description='free-running: hold sim time at each servo frame until the tail and fin setpoints for '
             'it arrive, so a run is the same however loaded the machine; engages with the first setpoints and '
@@ -157,7 +173,7 @@ class SimNode(Node):
         self._seabed = float(self.get_parameter('seabed_depth').value)
         self._duration = float(self.get_parameter('duration').value)
         self._max_factor = float(self.get_parameter('max_real_time_factor').value)
-        self._wall_start = time.monotonic()
+        self._wall_start = time.monotonic() + float(self.get_parameter('start_delay').value)
         self._lockstep = bool(self.get_parameter('lockstep').value)
         if self._lockstep and self._real_time:
             self.get_logger().warning('lockstep applies to a free-running sim only (real_time false); ignored')
@@ -183,17 +199,18 @@ class SimNode(Node):
         self._origin_quaternions = {j.name: j.quaternion for j in self._joints}
 
         sensor_qos = qos_profile_sensor_data
-        self._imu_pub = self.create_publisher(Imu, 'imu/data', sensor_qos)
-        self._mag_pub = self.create_publisher(MagneticField, 'imu/mag', sensor_qos)
-        self._pressure_pub = self.create_publisher(FluidPressure, 'depth/pressure', sensor_qos)
-        self._depth_pub = self.create_publisher(PoseWithCovarianceStamped, 'depth/pose', sensor_qos)
-        self._range_pub = self.create_publisher(Range, 'altimeter/range', sensor_qos)
-        self._joint_pub = self.create_publisher(JointState, 'joint_states', 10)
-        self._odom_pub = self.create_publisher(Odometry, 'odom', 10)
-        self._tf_pub = self.create_publisher(TFMessage, '/tf', 100)
+        self._published: list[_Counted] = []
+        self._imu_pub = self._counted_publisher(Imu, 'imu/data', sensor_qos)
+        self._mag_pub = self._counted_publisher(MagneticField, 'imu/mag', sensor_qos)
+        self._pressure_pub = self._counted_publisher(FluidPressure, 'depth/pressure', sensor_qos)
+        self._depth_pub = self._counted_publisher(PoseWithCovarianceStamped, 'depth/pose', sensor_qos)
+        self._range_pub = self._counted_publisher(Range, 'altimeter/range', sensor_qos)
+        self._joint_pub = self._counted_publisher(JointState, 'joint_states', 10)
+        self._odom_pub = self._counted_publisher(Odometry, 'odom', 10)
+        self._tf_pub = self._counted_publisher(TFMessage, '/tf', 100)
         static_qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._tf_static_pub = self.create_publisher(TFMessage, '/tf_static', static_qos)
-        self._clock_pub = None if self._real_time else self.create_publisher(
+        self._tf_static_pub = self._counted_publisher(TFMessage, '/tf_static', static_qos)
+        self._clock_pub = None if self._real_time else self._counted_publisher(
             Clock, '/clock', QoSProfile(depth=1, reliability=qos_profile_sensor_data.reliability))
 
         self._age_pub = self.create_publisher(Duration, '~/setpoint_age', 100) if self.get_parameter(
@@ -215,10 +232,23 @@ class SimNode(Node):
         self._publish_static_tf()
         # Paced: a 100 Hz tick steps as far as the wall clock has gone. Free: step every spin.
         self._steps_per_tick = max(1, round(0.01 / self._dt))
-        self.create_timer(0.01 if self._real_time else 0.0, self._tick)
+        self._step_timer = self.create_timer(0.01 if self._real_time else 0.0, self._tick)
+        if self._lockstep:
+            # While a frame waits for its setpoints the step timer is off, so spinning idles on the wait set
+            # (a busy loop would take the very core the controller needs); this one bounds the wait.
+            self.create_timer(self._lockstep_timeout / 4, self._lockstep_watchdog)
         self.get_logger().info(
             f'simulating at {1 / self._dt:g} Hz, {"paced to the wall clock" if self._real_time else "free-running"}, '
             f'seabed at {self._seabed:g} m')
+
+    def _counted_publisher(self, msg_type: Any, topic: str, qos: Any) -> _Counted:
+        counted = _Counted(self.create_publisher(msg_type, topic, qos))
+        self._published.append(counted)
+        return counted
+
+    def published(self) -> dict[str, int]:
+        """Messages sent so far on each of the simulator's topics (full names)."""
+        return {p.topic_name: p.count for p in self._published}
 
     def _refuse_runtime_changes(self, params: list[Any]) -> Any:
         for param in params:
@@ -256,12 +286,14 @@ class SimNode(Node):
         if command is not None:
             self._servos = servo.with_setpoint(self._servos, TAIL, command[0], command[1])
             self._setpoint_stamps['tail'] = _seconds(msg.header.stamp)
+            self._resume_if_ready()
 
     def _on_fins(self, msg: Any) -> None:
         command = self._joint_command(msg, FIN_JOINTS, self._params.fin_servo.angle_limit, 'fins/setpoint')
         if command is not None:
             self._servos = servo.with_setpoint(self._servos, FINS, command[0], command[1])
             self._setpoint_stamps['fins'] = _seconds(msg.header.stamp)
+            self._resume_if_ready()
 
     def _on_weight(self, msg: Any) -> None:
         travel = self._params.barycenter.travel
@@ -289,7 +321,8 @@ class SimNode(Node):
         if self._real_time:
             behind = (self.get_clock().now().nanoseconds - self._start_ns) / _NS - self.sim_time
             steps = min(int(behind / self._dt), 10 * self._steps_per_tick)
-        elif self._max_factor and self.sim_time >= self._max_factor * (time.monotonic() - self._wall_start):
+        elif time.monotonic() < self._wall_start or (
+                self._max_factor and self.sim_time >= self._max_factor * (time.monotonic() - self._wall_start)):
             return
         else:
             steps = self._steps_per_tick if not self._lockstep else self._lockstep_steps()
@@ -302,31 +335,47 @@ class SimNode(Node):
         if self._clock_pub is not None:
             self._clock_pub.publish(Clock(clock=self._stamp()))
         if self._duration and self.sim_time >= self._duration:
-            self.get_logger().info(f'reached the duration of {self._duration:g} s of sim time; stopping')
+            counts = ', '.join(f'{topic} {count}' for topic, count in self.published().items())
+            self.get_logger().info(f'reached the duration of {self._duration:g} s of sim time; stopping. '
+                                   f'Published: {counts}')
             ros.try_shutdown()
 
-    def _lockstep_steps(self) -> int:
-        """Steps this tick may take: up to the next servo frame, none while its setpoints are missing."""
+    def _hold_point(self) -> float | None:
+        """Sim time (s) at which stepping waits for the next frame's setpoints; None: nothing to wait for."""
         tail, fins = self._setpoint_stamps['tail'], self._setpoint_stamps['fins']
         if tail is None or fins is None:
+            return None
+        return min(tail, fins) - self._start_ns / _NS + self._frame
+
+    def _lockstep_steps(self) -> int:
+        """Steps this tick may take: up to the next servo frame, none (and the timer off) while held."""
+        hold = self._hold_point()
+        if hold is None:
             return self._steps_per_tick  # no controller yet: nothing to wait for
-        hold = min(tail, fins) - self._start_ns / _NS + self._frame
         steps = min(self._steps_per_tick, round((hold - self.sim_time) / self._dt))
         if steps > 0:
-            self._held_since = None
             return steps
-        now = time.monotonic()
         if self._held_since is None:
-            self._held_since = now
-        elif now - self._held_since > self._lockstep_timeout:
-            # The controller stopped (or never sends fins): run on, and lock again on its next setpoints.
-            self.get_logger().warning(
-                f'lockstep: no setpoints for the frame at {hold:.3f} s within {self._lockstep_timeout:g} s; '
-                'running on without them')
-            self._setpoint_stamps = {'tail': None, 'fins': None}
-            self._held_since = None
-            return self._steps_per_tick
+            self._held_since = time.monotonic()
+        self._step_timer.cancel()
         return 0
+
+    def _resume_if_ready(self) -> None:
+        hold = self._hold_point()
+        if self._held_since is not None and hold is not None and round((hold - self.sim_time) / self._dt) > 0:
+            self._held_since = None
+            self._step_timer.reset()
+
+    def _lockstep_watchdog(self) -> None:
+        if self._held_since is None or time.monotonic() - self._held_since <= self._lockstep_timeout:
+            return
+        # The controller stopped (or never sends fins): run on, and lock again on its next setpoints.
+        self.get_logger().warning(
+            f'lockstep: no setpoints for the frame at {self._hold_point():.3f} s within '
+            f'{self._lockstep_timeout:g} s; running on without them')
+        self._setpoint_stamps = {'tail': None, 'fins': None}
+        self._held_since = None
+        self._step_timer.reset()
 
     def _kinematics(self) -> np.ndarray:
         """Tail joint angles, rates and accelerations (9,) from the servos."""
