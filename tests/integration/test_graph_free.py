@@ -15,7 +15,7 @@ import pytest
 
 from shark_description.parameters import SharkParameters
 from shark_sim import metrics
-from shark_sim.batch import Case, simulate
+from shark_sim.batch import Actuation, Case, simulate
 from shark_sim.launcher import NODES, Graph
 from tests.integration.probe import Probe, pitch_flu, stamp_s, write_params
 
@@ -75,9 +75,10 @@ def test_cruise_speed_matches_the_batch_model(free: tuple[Graph, Probe], params:
     t = np.array([stamp_s(m) for m in odom])
     u = np.array([m.twist.twist.linear.x for m in odom])
     node_speed = metrics.period_mean(t, u, 1.0, 5)
-    batch = simulate(params, [Case('cruise', 1.0, initial_depth=10.0)], duration=40.0)
+    # The same path from gait law to joints as the graph's: setpoints per servo frame, then the servo model.
+    batch = simulate(params, [Case('cruise', 1.0, initial_depth=10.0, actuation=Actuation.SERVO)], duration=40.0)
     batch_speed = metrics.period_mean(batch.t, batch.x[0, :, 6], 1.0, 5)
-    assert node_speed == pytest.approx(batch_speed, rel=0.05)
+    assert node_speed == pytest.approx(batch_speed, rel=0.02)
 
 
 def test_offset_turns_to_port(free: tuple[Graph, Probe]) -> None:

@@ -3,8 +3,8 @@
     ros2 launch shark_sim shark.launch.py [free_run:=true] [mission:=true] [record:=true] [namespace:=shark]
 
 The same parameter file as shark-launch (config/shark.yaml). free_run lets the
-simulator run as fast as it can and publish /clock; the other nodes then use sim
-time. mission runs the default mission and shuts the launch down when it ends.
+simulator run as fast as it can, in lockstep with the gait node's setpoints, and
+publish /clock; the other nodes then use sim time. mission runs the default mission and shuts the launch down when it ends.
 """
 
 from pathlib import Path
@@ -31,7 +31,8 @@ def generate_launch_description() -> LaunchDescription:
         DeclareLaunchArgument('mission', default_value='false', description='run the default mission'),
         DeclareLaunchArgument('namespace', default_value='', description='namespace of all nodes'),
         Node(package='shark_sim', executable='sim_node', namespace=namespace, output='screen',
-             parameters=[params, {'real_time': PythonExpression(["'", free_run, "' != 'true'"])}]),
+             parameters=[params, {'real_time': PythonExpression(["'", free_run, "' != 'true'"]),
+                                  'lockstep': PythonExpression(["'", free_run, "' == 'true'"])}]),
         Node(package='shark_control', executable='gait_node', namespace=namespace, output='screen',
              parameters=[params, sim_time]),
         Node(package='shark_control', executable='barycenter_node', namespace=namespace, output='screen',

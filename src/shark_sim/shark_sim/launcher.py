@@ -57,7 +57,8 @@ def node_command(node: NodeProcess, params_file: Path, free_run: bool, extra: Se
     args = [sys.executable, '-m', node.module, '--ros-args', '--params-file', str(params_file)]
     if free_run:
         if node.name == 'sim_node':
-            args += ['-p', 'real_time:=false']
+            # Lockstep: a free run is the same run however loaded the machine (the controller never lags).
+            args += ['-p', 'real_time:=false', '-p', 'lockstep:=true']
         elif node.sim_time:
             args += ['-p', 'use_sim_time:=true']
     return [*args, *node.extra, *extra]
