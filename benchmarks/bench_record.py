@@ -38,11 +38,13 @@ from shark_backend import Node, QoSProfile, ReliabilityPolicy, message, ros
 from shark_backend.dds import messages
 from shark_bag.analyze import analyze
 from shark_bag.columns import decode_columns
+from shark_bag.recorder import HISTORY_DEPTH
 from shark_description.parameters import load_parameters
 
 IMU = 'sensor_msgs/msg/Imu'
 TOPIC = '/bench/imu'
-QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+# The recorder's own history depth on both ends, so the counter is the same reader minus the bag.
+QOS = QoSProfile(depth=HISTORY_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
 _PUBLISH, _COUNT = '--publish-child', '--count-child'
 DECODED = ('header.stamp.sec', 'header.stamp.nanosec', 'orientation.z', 'orientation.w', 'angular_velocity.z')
 
