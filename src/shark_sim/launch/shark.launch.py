@@ -4,7 +4,8 @@
 
 The same parameter file as shark-launch (config/shark.yaml). free_run lets the
 simulator run as fast as it can, in lockstep with the gait node's setpoints, and
-publish /clock; the other nodes then use sim time. mission runs the default mission and shuts the launch down when it ends.
+publish /clock; the other nodes then use sim time. mission runs the default mission
+and shuts the launch down when it ends.
 """
 
 from pathlib import Path
