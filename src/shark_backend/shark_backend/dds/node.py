@@ -257,6 +257,8 @@ class Publisher:
         self._typename = messages.typename_of(msg_type)
         self._writer = _writer(node.context.participant, 'rt' + topic, self._typename, qos)
         self.gid = self._writer.guid.bytes
+        # rosbags builds a type's serializer on first use: build it now, not inside the first publish.
+        messages.serialize(msg_type(), self._typename)
 
     def publish(self, msg: object) -> None:
         """Serialize and write ``msg``; CDR bytes (as rclpy accepts) go out as they are."""
@@ -292,6 +294,8 @@ class Subscription:
                                   qos.dds_policies(_user_data(self._typename)))
         self.gid = self._reader.guid.bytes
         self.condition = ReadCondition(self._reader, _ANY)
+        if not raw:  # and its deserializer, not inside the first callback
+            messages.deserialize(messages.serialize(msg_type(), self._typename), self._typename)
         # rclpy passes the message info (timestamps) to callbacks that take a second argument.
         self.with_info = len(inspect.signature(callback).parameters) >= 2
 
