@@ -20,6 +20,7 @@ from shark_backend import (
     message,
     run_node,
 )
+from shark_backend.counting import PublishCounts
 from shark_control import stepper
 from shark_description.parameters import load_parameters
 
@@ -27,7 +28,7 @@ BarycenterCommand = message('shark_interfaces/msg/BarycenterCommand')
 BarycenterState = message('shark_interfaces/msg/BarycenterState')
 
 
-class BarycenterNode(Node):
+class BarycenterNode(PublishCounts, Node):
     """The barycenter regulating device."""
 
     def __init__(self) -> None:
@@ -44,7 +45,7 @@ class BarycenterNode(Node):
         self._state = stepper.power_up(self._config, float(self.get_parameter('initial_position').value))
         self._pending: float | None = None
         self._dt = 1.0 / float(self.get_parameter('update_rate').value)
-        self._pub = self.create_publisher(BarycenterState, 'barycenter/state', 10)
+        self._pub = self.create_counted_publisher(BarycenterState, 'barycenter/state', 10)
         self.create_subscription(BarycenterCommand, 'barycenter/command', self._on_command, 10)
         self.create_timer(self._dt, self._tick)
         self.get_logger().info('homing the movable weight')

@@ -23,6 +23,7 @@ from shark_backend import (
     message,
     run_node,
 )
+from shark_backend.counting import PublishCounts
 from shark_control import gait
 from shark_description.parameters import load_parameters
 
@@ -47,7 +48,7 @@ def command_error(frequency: float, offset: float, fin_angle: float, max_frequen
     return None
 
 
-class GaitNode(Node):
+class GaitNode(PublishCounts, Node):
     """Runs the gait law for the tail and holds the fins."""
 
     def __init__(self) -> None:
@@ -76,8 +77,10 @@ class GaitNode(Node):
                                   1.0 if self.get_parameter('enable').value else 0.0])
         self._fin = float(self.get_parameter('pectoral_fin_angle').value)
         self._dt = 1.0 / float(self.get_parameter('update_rate').value)
-        self._tail_pub = self.create_publisher(JointState, 'tail/setpoint', 10)
-        self._fin_pub = self.create_publisher(JointState, 'fins/setpoint', 10)
+        # Compile (or load) the gait law now: inside the first tick it would stall the setpoints for a second.
+        gait.gait_update(self._state, self._command, self._law, self._dt)
+        self._tail_pub = self.create_counted_publisher(JointState, 'tail/setpoint', 10)
+        self._fin_pub = self.create_counted_publisher(JointState, 'fins/setpoint', 10)
         self.create_subscription(GaitCommand, 'gait/command', self._on_command, 10)
         self.create_timer(self._dt, self._tick)
         self.rejected = 0

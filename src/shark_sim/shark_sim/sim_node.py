@@ -35,6 +35,7 @@ from shark_backend import (
     ros,
     run_node,
 )
+from shark_backend.counting import PublishCounts
 from shark_description.parameters import SharkParameters, load_parameters
 from shark_description.urdf import default_urdf_file
 from shark_sim import servo
@@ -121,20 +122,7 @@ def _range(low: float, high: float, text: str) -> Any:
         from_value=low, to_value=high, step=0.0)])
 
 
-class _Counted:
-    """A publisher that counts what it sends, so a run can say what it published."""
-
-    def __init__(self, publisher: Any) -> None:
-        self._publisher = publisher
-        self.topic_name: str = publisher.topic_name
-        self.count = 0
-
-    def publish(self, msg: Any) -> None:
-        self._publisher.publish(msg)
-        self.count += 1
-
-
-class SimNode(Node):
+class SimNode(PublishCounts, Node):
     """The simulator of one shark."""
 
     def __init__(self) -> None:
@@ -192,6 +180,9 @@ class SimNode(Node):
         self._servo_limits = np.vstack([servo.limits(self._params.joint_servo, 3),
                                         servo.limits(self._params.fin_servo, 2)])
         self._weight = 0.0
+        # Compile (or load) the servo and dynamics kernels now, not inside the first tick.
+        servo.servo_step(self._servos, self._servo_limits, self._dt)
+        Vehicle(self._params, state=state).step(np.zeros(9), np.zeros(2), 0.0, self._dt)
         self._steps = 0
         self._diverged = False
         self._start_ns = 0 if not self._real_time else self.get_clock().now().nanoseconds
@@ -199,18 +190,17 @@ class SimNode(Node):
         self._origin_quaternions = {j.name: j.quaternion for j in self._joints}
 
         sensor_qos = qos_profile_sensor_data
-        self._published: list[_Counted] = []
-        self._imu_pub = self._counted_publisher(Imu, 'imu/data', sensor_qos)
-        self._mag_pub = self._counted_publisher(MagneticField, 'imu/mag', sensor_qos)
-        self._pressure_pub = self._counted_publisher(FluidPressure, 'depth/pressure', sensor_qos)
-        self._depth_pub = self._counted_publisher(PoseWithCovarianceStamped, 'depth/pose', sensor_qos)
-        self._range_pub = self._counted_publisher(Range, 'altimeter/range', sensor_qos)
-        self._joint_pub = self._counted_publisher(JointState, 'joint_states', 10)
-        self._odom_pub = self._counted_publisher(Odometry, 'odom', 10)
-        self._tf_pub = self._counted_publisher(TFMessage, '/tf', 100)
+        self._imu_pub = self.create_counted_publisher(Imu, 'imu/data', sensor_qos)
+        self._mag_pub = self.create_counted_publisher(MagneticField, 'imu/mag', sensor_qos)
+        self._pressure_pub = self.create_counted_publisher(FluidPressure, 'depth/pressure', sensor_qos)
+        self._depth_pub = self.create_counted_publisher(PoseWithCovarianceStamped, 'depth/pose', sensor_qos)
+        self._range_pub = self.create_counted_publisher(Range, 'altimeter/range', sensor_qos)
+        self._joint_pub = self.create_counted_publisher(JointState, 'joint_states', 10)
+        self._odom_pub = self.create_counted_publisher(Odometry, 'odom', 10)
+        self._tf_pub = self.create_counted_publisher(TFMessage, '/tf', 100)
         static_qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._tf_static_pub = self._counted_publisher(TFMessage, '/tf_static', static_qos)
-        self._clock_pub = None if self._real_time else self._counted_publisher(
+        self._tf_static_pub = self.create_counted_publisher(TFMessage, '/tf_static', static_qos)
+        self._clock_pub = None if self._real_time else self.create_counted_publisher(
             Clock, '/clock', QoSProfile(depth=1, reliability=qos_profile_sensor_data.reliability))
 
         self._age_pub = self.create_publisher(Duration, '~/setpoint_age', 100) if self.get_parameter(
@@ -240,15 +230,6 @@ class SimNode(Node):
         self.get_logger().info(
             f'simulating at {1 / self._dt:g} Hz, {"paced to the wall clock" if self._real_time else "free-running"}, '
             f'seabed at {self._seabed:g} m')
-
-    def _counted_publisher(self, msg_type: Any, topic: str, qos: Any) -> _Counted:
-        counted = _Counted(self.create_publisher(msg_type, topic, qos))
-        self._published.append(counted)
-        return counted
-
-    def published(self) -> dict[str, int]:
-        """Messages sent so far on each of the simulator's topics (full names)."""
-        return {p.topic_name: p.count for p in self._published}
 
     def _refuse_runtime_changes(self, params: list[Any]) -> Any:
         for param in params:
@@ -335,9 +316,7 @@ class SimNode(Node):
         if self._clock_pub is not None:
             self._clock_pub.publish(Clock(clock=self._stamp()))
         if self._duration and self.sim_time >= self._duration:
-            counts = ', '.join(f'{topic} {count}' for topic, count in self.published().items())
-            self.get_logger().info(f'reached the duration of {self._duration:g} s of sim time; stopping. '
-                                   f'Published: {counts}')
+            self.get_logger().info(f'reached the duration of {self._duration:g} s of sim time; stopping')
             ros.try_shutdown()
 
     def _hold_point(self) -> float | None:
