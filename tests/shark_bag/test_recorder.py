@@ -17,6 +17,7 @@ from rosbags.rosbag2 import Reader
 
 from shark_backend.dds import messages
 from shark_bag.repair import salvage
+from shark_sim.launcher import NODES, RECORDER_HEAD_START_S, node_command
 from tests.integration.probe import Probe, write_params
 
 pytestmark = pytest.mark.slow
@@ -140,24 +141,39 @@ def test_unwritable_folder_is_a_clear_error(graph: dict[str, str], tmp_path: Pat
     assert 'Traceback' not in out
 
 
-def test_counts_equal_what_the_simulator_published(dds_env: dict[str, str], tmp_path: Path) -> None:
+def published(output: str) -> dict[str, int]:
+    """The counts a node logs when it is destroyed: ``published: /topic n, ...``."""
+    line = output.split('published: ', 1)[1].splitlines()[0]
+    return {topic: int(count) for topic, count in (item.rsplit(' ', 1) for item in line.split(', '))}
+
+
+def test_counts_equal_what_every_node_of_the_graph_published(dds_env: dict[str, str], tmp_path: Path) -> None:
     env = {**dds_env, 'ROS_DOMAIN_ID': str(int(dds_env['ROS_DOMAIN_ID']) + 8)}
     bag = tmp_path / 'counted'
+    params = write_params(tmp_path / 'params.yaml', duration=4.0, start_delay=6.0, max_real_time_factor=4.0)
     recorder = start('shark_bag.recorder', env, '-p', f'output:={bag}')
+    time.sleep(RECORDER_HEAD_START_S)
+    # Free-running in lockstep; the sim holds at t = 0 while the recorder subscribes to every topic and the
+    # gait node starts, and the others, on sim time, publish nothing before the clock runs or after it stops.
+    nodes = {node.name: subprocess.Popen(node_command(node, params, True), env=env, text=True,
+                                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT) for node in NODES}
+    outputs: dict[str, str] = {}
     try:
-        # The sim holds at t = 0 long enough for the recorder to find and subscribe to every topic.
-        sim = start('shark_sim.sim_node', env, '-p', 'real_time:=false', '-p', 'duration:=4.0',
-                    '-p', 'start_delay:=3.0', '-p', 'max_real_time_factor:=4.0')
-        out, _ = sim.communicate(timeout=60)
-        assert sim.returncode == 0, out
+        outputs['sim_node'] = nodes['sim_node'].communicate(timeout=60)[0]
+        assert nodes['sim_node'].returncode == 0, outputs['sim_node']
         time.sleep(1.0)  # the last messages reach the recorder
+        for name in ('gait_node', 'barycenter_node'):
+            outputs[name] = stop(nodes[name])
     finally:
+        for process in nodes.values():
+            process.kill()
         recorded = stop(recorder)
     assert recorder.returncode == 0, recorded
-    summary = out.split('Published: ', 1)[1].splitlines()[0]
-    published = {topic: int(count) for topic, count in (item.rsplit(' ', 1) for item in summary.split(', '))}
-    assert {'/imu/data', '/odom', '/tf', '/clock', '/depth/pressure', '/altimeter/range'} <= set(published)
-    assert published['/clock'] == 400  # 4 s of sim time, one clock per 10 ms tick
+    sent = {topic: count for output in outputs.values() for topic, count in published(output).items()}
+    assert {'/imu/data', '/odom', '/tf', '/clock', '/depth/pressure', '/tail/setpoint', '/fins/setpoint',
+            '/barycenter/state'} <= set(sent)
+    assert sent['/clock'] == 400, '4 s of sim time, one clock per 10 ms tick'
+    assert sent['/tail/setpoint'] > 100, 'the gait node ran on the clock'
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     counts = {t['topic_metadata']['name']: t['message_count'] for t in meta['topics_with_message_count']}
-    assert {topic: counts.get(topic, 0) for topic in published} == published
+    assert {topic: counts.get(topic, 0) for topic in sent} == sent
