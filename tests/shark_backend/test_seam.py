@@ -25,7 +25,9 @@ SRC = Path(__file__).resolve().parents[2] / 'src'
 NODE_SOURCES = [SRC / 'shark_sim' / 'shark_sim' / 'sim_node.py', SRC / 'shark_sim' / 'shark_sim' / 'mission.py',
                 SRC / 'shark_control' / 'shark_control' / 'gait_node.py',
                 SRC / 'shark_control' / 'shark_control' / 'barycenter_node.py',
-                SRC / 'shark_backend' / 'shark_backend' / '__init__.py']  # run_node, the nodes' main()
+                SRC / 'shark_backend' / 'shark_backend' / '__init__.py',  # run_node, the nodes' main()
+                SRC / 'shark_backend' / 'shark_backend' / 'counting.py',  # the nodes' counted publishers
+                SRC / 'shark_bag' / 'shark_bag' / 'recorder.py', SRC / 'shark_bag' / 'shark_bag' / 'play.py']
 
 # name: (positional parameters without self, how many of them are required, keyword-only parameters)
 RCLPY_JAZZY: dict[str, tuple[list[str], int, list[str]]] = {
