@@ -30,6 +30,7 @@ from shark_backend import (
     ParameterDescriptor,
     QoSProfile,
     SetParametersResult,
+    Time,
     message,
     qos_profile_sensor_data,
     ros,
@@ -266,14 +267,14 @@ class SimNode(PublishCounts, Node):
         command = self._joint_command(msg, TAIL_JOINTS, self._params.joint_servo.angle_limit, 'tail/setpoint')
         if command is not None:
             self._servos = servo.with_setpoint(self._servos, TAIL, command[0], command[1])
-            self._setpoint_stamps['tail'] = _seconds(msg.header.stamp)
+            self._setpoint_stamps['tail'] = Time.from_msg(msg.header.stamp).nanoseconds / _NS
             self._resume_if_ready()
 
     def _on_fins(self, msg: Any) -> None:
         command = self._joint_command(msg, FIN_JOINTS, self._params.fin_servo.angle_limit, 'fins/setpoint')
         if command is not None:
             self._servos = servo.with_setpoint(self._servos, FINS, command[0], command[1])
-            self._setpoint_stamps['fins'] = _seconds(msg.header.stamp)
+            self._setpoint_stamps['fins'] = Time.from_msg(msg.header.stamp).nanoseconds / _NS
             self._resume_if_ready()
 
     def _on_weight(self, msg: Any) -> None:
@@ -489,11 +490,6 @@ class SimNode(PublishCounts, Node):
         transforms = [self._transform(stamp, j.parent, j.child, j.xyz, self._origin_quaternions[j.name])
                       for j in self._joints if j.kind == 'fixed']
         self._tf_static_pub.publish(TFMessage(transforms=transforms))
-
-
-def _seconds(stamp: Any) -> float:
-    """A builtin_interfaces/Time as seconds."""
-    return float(stamp.sec) + float(stamp.nanosec) * 1e-9
 
 
 def main(args: list[str] | None = None) -> int:
