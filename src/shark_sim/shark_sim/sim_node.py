@@ -264,18 +264,19 @@ class SimNode(PublishCounts, Node):
         if self._age_pub is not None:
             age = self.get_clock().now().nanoseconds - (msg.header.stamp.sec * _NS + msg.header.stamp.nanosec)
             self._age_pub.publish(Duration(sec=age // _NS, nanosec=age % _NS))
-        command = self._joint_command(msg, TAIL_JOINTS, self._params.joint_servo.angle_limit, 'tail/setpoint')
-        if command is not None:
-            self._servos = servo.with_setpoint(self._servos, TAIL, command[0], command[1])
-            self._setpoint_stamps['tail'] = Time.from_msg(msg.header.stamp).nanoseconds / _NS
-            self._resume_if_ready()
+        self._take_setpoint(msg, 'tail', TAIL, TAIL_JOINTS, self._params.joint_servo.angle_limit)
 
     def _on_fins(self, msg: Any) -> None:
-        command = self._joint_command(msg, FIN_JOINTS, self._params.fin_servo.angle_limit, 'fins/setpoint')
-        if command is not None:
-            self._servos = servo.with_setpoint(self._servos, FINS, command[0], command[1])
-            self._setpoint_stamps['fins'] = Time.from_msg(msg.header.stamp).nanoseconds / _NS
-            self._resume_if_ready()
+        self._take_setpoint(msg, 'fins', FINS, FIN_JOINTS, self._params.fin_servo.angle_limit)
+
+    def _take_setpoint(self, msg: Any, group: str, rows: slice, names: tuple[str, ...], limit: float) -> None:
+        """A valid setpoint goes to its servos, and lockstep notes which frame it is for."""
+        command = self._joint_command(msg, names, limit, f'{group}/setpoint')
+        if command is None:
+            return
+        self._servos = servo.with_setpoint(self._servos, rows, command[0], command[1])
+        self._setpoint_stamps[group] = Time.from_msg(msg.header.stamp).nanoseconds / _NS
+        self._resume_if_ready()
 
     def _on_weight(self, msg: Any) -> None:
         travel = self._params.barycenter.travel
