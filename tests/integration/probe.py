@@ -41,6 +41,10 @@ class Probe:
             self._publishers[topic] = self.node.create_publisher(message(typename), topic, qos)
         self._publishers[topic].publish(message(typename)(**fields))
 
+    def subscriber_count(self, topic: str) -> int:
+        """Readers matched by this probe's publisher on ``topic`` (made by :meth:`publish`)."""
+        return int(self._publishers[topic].get_subscription_count())
+
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
@@ -90,8 +94,8 @@ def write_params(path: Path, **sim: object) -> Path:
     document = {
         '/**/sim_node': {'ros__parameters': {'rate_hz': 1000.0, 'real_time': True, 'seed': 7, 'seabed_depth': 30.0,
                                          'initial_depth': 10.0, 'joint_state_rate': 50.0, **sim}},
-        '/**/gait_node': {'ros__parameters': {'update_rate': 50.0}},
-        '/**/barycenter_node': {'ros__parameters': {'update_rate': 100.0}},
+        '/**/gait_node': {'ros__parameters': {'enable': False}},
+        '/**/barycenter_node': {'ros__parameters': {'initial_position': 0.0}},
     }
     path.write_text(yaml.safe_dump(document), encoding='utf-8')
     return path

@@ -42,6 +42,7 @@ pytestmark = pytest.mark.slow
 PARAMETERS_QOS = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(1000),
                      Policy.Durability.Volatile, Policy.DataRepresentation(use_cdrv0_representation=True))
 DOUBLE = 3
+STRING = 4
 
 
 @dataclass
@@ -209,7 +210,9 @@ def graph(dds_env: dict[str, str]) -> Iterator[DomainParticipant]:
         assert process.returncode == 0, stderr
 
 
-def parameter(name: str, value: float) -> Parameter:
+def parameter(name: str, value: float | str) -> Parameter:
+    if isinstance(value, str):
+        return Parameter(name=name, value=ParameterValue(type=STRING, string_value=value))
     return Parameter(name=name, value=ParameterValue(type=DOUBLE, double_value=value))
 
 
@@ -222,14 +225,13 @@ def test_ros2_param_list_get_set_over_rmw_cyclonedds_framing(graph: DomainPartic
         client.wait_for_server()
 
     listed = lister.call(prefixes=[], depth=0).result
-    assert {'update_rate', 'frequency', 'offset', 'pectoral_fin_angle', 'enable', 'use_sim_time'} <= set(
+    assert {'robot_parameters', 'frequency', 'offset', 'pectoral_fin_angle', 'enable', 'use_sim_time'} <= set(
         listed.names)
     assert listed.prefixes == []
 
-    (frequency, rate) = getter.call(names=['frequency', 'update_rate']).values
+    (frequency, robot) = getter.call(names=['frequency', 'robot_parameters']).values
     assert (frequency.type, frequency.double_value) == (DOUBLE, 0.0)
-    assert rate.type == DOUBLE
-    assert rate.double_value > 0.0
+    assert (robot.type, robot.string_value) == (STRING, '')
     assert getter.call(names=['frequency', 'no_such_parameter']).values == [], "rclpy's answer to an undeclared name"
 
     # Wait until the event reader sees the node's writer, so the accepted set's event is not missed.
@@ -240,11 +242,11 @@ def test_ros2_param_list_get_set_over_rmw_cyclonedds_framing(graph: DomainPartic
     (accepted,) = setter.call(parameters=[parameter('frequency', 0.5)]).results
     assert accepted.successful, accepted.reason
     range_refusal, callback_refusal = setter.call(
-        parameters=[parameter('frequency', 5.0), parameter('update_rate', 100.0)]).results
+        parameters=[parameter('frequency', 5.0), parameter('robot_parameters', 'other.yaml')]).results
     assert not range_refusal.successful
     assert range_refusal.reason == 'Parameter frequency out of range Min: 0.0, Max: 1.2, value: 5.0'
     assert not callback_refusal.successful
-    assert callback_refusal.reason == 'update_rate: read at start-up only'
+    assert callback_refusal.reason == 'robot_parameters: read at start-up only'
     (now,) = getter.call(names=['frequency']).values
     assert now.double_value == 0.5, 'the refused set left the accepted value'
 

@@ -44,7 +44,10 @@ def recorded(graph: dict[str, str], tmp_path_factory: pytest.TempPathFactory) ->
         probe = Probe(int(graph['ROS_DOMAIN_ID']))
         try:
             probe.publish('gait/command', 'shark_interfaces/msg/GaitCommand', frequency=0.0)
-            probe.spin_for(3.0)  # the recorder discovers the probe's writer and subscribes
+            # The recorder discovers the probe's writer and subscribes; then a moment for the match to
+            # settle on the recorder's side too, so the first command below is not lost in matching.
+            probe.spin_until(lambda: probe.subscriber_count('gait/command') > 0, 30.0, 'the recorder to subscribe')
+            probe.spin_for(1.0)
             for i in range(SENT):
                 probe.publish('gait/command', 'shark_interfaces/msg/GaitCommand', frequency=i / SENT)
                 probe.spin_for(0.02)

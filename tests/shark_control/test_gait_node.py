@@ -41,8 +41,9 @@ def test_set_parameters_refuse_with_a_reason_and_act(ros_init: Callable[..., Non
             node._tick()
             time.sleep(0.01)
         assert max(abs(p) for msg in setpoints for p in msg.position) > math.radians(20), 'the tail beats'
-        (frozen,) = node.set_parameters([Parameter('update_rate', value=100.0)])
+        (frozen,) = node.set_parameters([Parameter('robot_parameters', value='other.yaml')])
         assert not frozen.successful
+        assert frozen.reason == 'robot_parameters: read at start-up only'
     finally:
         node.destroy_node()
 

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from shark_description.parameters import SharkParameters
-from shark_sim.model.vehicle import MAX_PITCH, MAX_SPEED, Vehicle, divergence
+from shark_sim.model.vehicle import MAX_PITCH, MAX_SPEED, divergence
+from shark_sim.simulation import Simulation, SimulationConfig, Topic
 from shark_types import typestore
 from tests.integration.probe import stamp_s
 
@@ -42,9 +43,10 @@ def sim(ros_init: Callable[..., None]) -> Iterator[Any]:
 def test_sensors_publish_after_their_latency(sim: Any, params: SharkParameters) -> None:
     published: dict[str, list[tuple[float, float]]] = {'imu': [], 'pressure': [], 'range': []}
     store = typestore()
-    for key, publisher, typename in (('imu', sim._imu_pub, 'sensor_msgs/msg/Imu'),
-                                     ('pressure', sim._pressure_pub, 'sensor_msgs/msg/FluidPressure'),
-                                     ('range', sim._range_pub, 'sensor_msgs/msg/Range')):
+    for key, topic, typename in (('imu', Topic.IMU, 'sensor_msgs/msg/Imu'),
+                                 ('pressure', Topic.FLUID_PRESSURE, 'sensor_msgs/msg/FluidPressure'),
+                                 ('range', Topic.RANGE, 'sensor_msgs/msg/Range')):
+        publisher = sim._publishers[topic]
         publisher.publish = lambda raw, key=key, typename=typename: published[key].append(
             (sim.sim_time, stamp_s(store.deserialize_cdr(raw, typename))))
     for _ in range(50):
@@ -59,14 +61,14 @@ def test_sensors_publish_after_their_latency(sim: Any, params: SharkParameters) 
 def test_divergence_stops_stepping_and_publishing(sim: Any, params: SharkParameters) -> None:
     state = np.zeros(12)
     state[2], state[6] = 5.0, 12.0  # far faster than the shark can swim
-    sim._vehicle = Vehicle(params, state=state)
+    sim._simulation = Simulation(params, SimulationConfig(), sim._emit, state=state)
     count: list[Any] = []
-    sim._odom_pub.publish = count.append
+    sim._publishers[Topic.ODOMETRY].publish = count.append
     sim._tick()
-    steps = sim._steps
+    steps = sim._simulation.steps
     sim._tick()
-    assert sim._diverged
-    assert sim._steps == steps == 1
+    assert (sim._simulation.diverged or '').endswith('m/s beyond 10 m/s')
+    assert sim._simulation.steps == steps == 1
     assert not count
 
 
@@ -113,11 +115,12 @@ def test_lockstep_holds_at_0_for_the_graph_then_each_frame_until_its_inputs_come
     from shark_backend import Node, message
     from shark_sim.sim_node import FIN_JOINTS, TAIL_JOINTS, SimNode
 
-    ros_init('-p', 'real_time:=false', '-p', 'lockstep:=true', '-p', 'lockstep_timeout:=0.05',
-             '-p', 'barycenter_rate:=100.0')
+    ros_init('-p', 'real_time:=false', '-p', 'lockstep:=true', '-p', 'lockstep_timeout:=0.05')
     sim = SimNode()
     controller = None
     frame = 1.0 / params.joint_servo.update_rate
+    weight_period = 1.0 / params.barycenter.update_rate
+    assert 2 * weight_period <= frame, 'the steps below assume the weight reports at least twice a frame'
     try:
         for _ in range(5):
             sim._tick()
@@ -135,8 +138,8 @@ def test_lockstep_holds_at_0_for_the_graph_then_each_frame_until_its_inputs_come
         _watch_until(sim, lambda: not sim._step_timer.is_canceled(), 'the graph to be complete')
         for _ in range(20):
             sim._tick()
-        assert sim.sim_time == pytest.approx(0.01), 'held at the next barycenter state (100 Hz)'
-        sim._on_weight(_weight_state(0.01))
+        assert sim.sim_time == pytest.approx(weight_period), 'held at the next barycenter state'
+        sim._on_weight(_weight_state(weight_period))
         assert not sim._step_timer.is_canceled()
         for _ in range(20):
             sim._tick()
@@ -148,14 +151,14 @@ def test_lockstep_holds_at_0_for_the_graph_then_each_frame_until_its_inputs_come
         assert not sim._step_timer.is_canceled()
         for _ in range(20):
             sim._tick()
-        assert sim.sim_time == pytest.approx(frame + 0.01)
+        assert sim.sim_time == pytest.approx(frame + weight_period)
         sim._lockstep_watchdog()
         assert sim._step_timer.is_canceled(), 'within the timeout it keeps waiting'
         time.sleep(0.06)
         sim._lockstep_watchdog()
         assert not sim._step_timer.is_canceled()
         sim._tick()
-        assert sim.sim_time > frame + 0.01, 'past the timeout it runs on without the controllers'
+        assert sim.sim_time > frame + weight_period, 'past the timeout it runs on without the controllers'
     finally:
         if controller is not None:
             controller.destroy_node()

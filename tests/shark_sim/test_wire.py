@@ -8,7 +8,8 @@ import numpy as np
 
 from shark_description.parameters import SharkParameters
 from shark_description.urdf import default_urdf_file
-from shark_sim.outputs import Clock, JointTree, Odometry, SensorMessages, read_joints
+from shark_sim.joint_tree import JointTree, read_joints
+from shark_sim.outputs import Clock, Odometry, SensorMessages
 from shark_sim.sensors import ImuSample, SensorSuite
 from shark_types import typestore
 

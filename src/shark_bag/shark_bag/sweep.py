@@ -51,8 +51,6 @@ def case_params(path: Path) -> Path:
         'sim_node': {'ros__parameters': {'rate_hz': 1000.0, 'real_time': False, 'seed': 1, 'seabed_depth': SEABED_DEPTH,
                                          'initial_depth': INITIAL_DEPTH, 'max_real_time_factor': 10.0, 'lockstep': True,
                                          'joint_state_rate': GROUND_TRUTH_RATE}},
-        'gait_node': {'ros__parameters': {'update_rate': 50.0}},
-        'barycenter_node': {'ros__parameters': {'update_rate': 100.0}},
     }
     path.write_text(yaml.safe_dump(document), encoding='utf-8')
     return path

@@ -1,11 +1,11 @@
 """barycenter_node: drives the movable weight's stepper to commanded positions.
 
 Homes at start-up, then takes ``barycenter/command`` (shark_interfaces/
-BarycenterCommand) and publishes ``barycenter/state`` at its update rate. A
-target beyond the travel, not finite, or sent while homing is rejected with a log
-line naming the limit; the last valid target stays. A valid target takes effect at
-the first tick at or after its header stamp (at once when stamped 0), as
-``shark_control.commands`` explains.
+BarycenterCommand) and publishes ``barycenter/state`` at the device's update rate
+(the robot parameter ``barycenter.update_rate``). A target beyond the travel, not
+finite, or sent while homing is rejected with a log line naming the limit; the
+last valid target stays. A valid target takes effect at the first tick at or after
+its header stamp (at once when stamped 0), as ``shark_control.commands`` explains.
 """
 
 from __future__ import annotations
@@ -36,10 +36,9 @@ class BarycenterNode(PublishCounts, Node):
 
     def __init__(self) -> None:
         super().__init__('barycenter_node')
-        bary = load_parameters().barycenter
-        self.declare_parameter('update_rate', 100.0, ParameterDescriptor(
-            description='stepper update and state rate, Hz',
-            floating_point_range=[FloatingPointRange(from_value=10.0, to_value=10000.0, step=0.0)]))
+        self.declare_parameter('robot_parameters', '', ParameterDescriptor(
+            description='robot parameter file (the barycenter device); empty for the packaged one'))
+        bary = load_parameters(str(self.get_parameter('robot_parameters').value) or None).barycenter
         self.declare_parameter('initial_position', 0.0, ParameterDescriptor(
             description='where the weight sits at power-up (unknown to the device), m',
             floating_point_range=[FloatingPointRange(from_value=-bary.travel, to_value=bary.travel, step=0.0)]))
@@ -48,7 +47,7 @@ class BarycenterNode(PublishCounts, Node):
         self._state = stepper.power_up(self._config, float(self.get_parameter('initial_position').value))
         self._after_homing: float | None = None
         self._queued = CommandQueue()  # valid targets until their stamp
-        self._dt = 1.0 / float(self.get_parameter('update_rate').value)
+        self._dt = 1.0 / bary.update_rate  # the device's control loop: the robot's rate, not the node's
         self._pub = self.create_counted_publisher(BarycenterState, 'barycenter/state', 10)
         self.create_subscription(BarycenterCommand, 'barycenter/command', self._on_command, COMMAND_QOS)
         self.create_timer(self._dt, self._tick)
@@ -56,7 +55,7 @@ class BarycenterNode(PublishCounts, Node):
 
     def _on_parameters(self, params: list[Any]) -> Any:
         for param in params:
-            if param.name in ('update_rate', 'initial_position') and hasattr(self, '_state'):
+            if param.name in ('robot_parameters', 'initial_position') and hasattr(self, '_state'):
                 return SetParametersResult(successful=False, reason=f'{param.name}: read at start-up only')
         return SetParametersResult(successful=True)
 

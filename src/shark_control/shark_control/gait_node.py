@@ -1,7 +1,8 @@
 """gait_node: joint setpoints from the sinusoidal gait law, and fin setpoints.
 
 Publishes ``tail/setpoint`` and ``fins/setpoint`` (sensor_msgs/JointState, position
-and velocity) at the servo update rate. Takes ``gait/command``
+and velocity) at the tail's and the fins' servo frame rates, which the robot
+parameters hold (``joint_servo.update_rate``, ``fin_servo.update_rate``). Takes ``gait/command``
 (shark_interfaces/GaitCommand); a command outside the limits (frequency, offset,
 fin angle, or anything not finite) is rejected on arrival with a log line naming
 the field and the limit, and the last valid command stays in force. A valid one
@@ -56,7 +57,9 @@ class GaitNode(PublishCounts, Node):
 
     def __init__(self) -> None:
         super().__init__('gait_node')
-        self._robot = load_parameters()
+        self.declare_parameter('robot_parameters', '', ParameterDescriptor(
+            description='robot parameter file (gait limits, servo frame rates); empty for the packaged one'))
+        self._robot = load_parameters(str(self.get_parameter('robot_parameters').value) or None)
         limits = self._robot.gait
         self._max_fin = self._robot.fin_servo.angle_limit
 
@@ -64,8 +67,6 @@ class GaitNode(PublishCounts, Node):
             return ParameterDescriptor(description=text, floating_point_range=[
                 FloatingPointRange(from_value=low, to_value=high, step=0.0)])
 
-        self.declare_parameter('update_rate', self._robot.joint_servo.update_rate,
-                               bounded(1.0, 1000.0, 'setpoint rate, Hz'))
         self.declare_parameter('frequency', 0.0, bounded(0.0, limits.max_frequency, 'tail-beat frequency, Hz'))
         self.declare_parameter('offset', 0.0, bounded(-limits.max_offset, limits.max_offset, 'offset, rad'))
         self.declare_parameter('pectoral_fin_angle', 0.0,
@@ -79,26 +80,31 @@ class GaitNode(PublishCounts, Node):
                                   float(self.get_parameter('offset').value),
                                   1.0 if self.get_parameter('enable').value else 0.0])
         self._fin = float(self.get_parameter('pectoral_fin_angle').value)
-        self._queued = CommandQueue()  # valid gait commands, each with its fin angle, until their stamp
-        self._dt = 1.0 / float(self.get_parameter('update_rate').value)
+        # Valid commands until their stamp: the gait's for the tail's frames, the fin angle for the fins',
+        # so each servo group takes a command at its own first frame at or after the stamp.
+        self._queued_gait = CommandQueue()
+        self._queued_fin = CommandQueue()
+        # The setpoints go out at the servos' own frame rates: the robot's, not the node's to choose.
+        self._dt = 1.0 / self._robot.joint_servo.update_rate
         # Compile (or load) the gait law now: inside the first tick it would stall the setpoints for a second.
         gait.gait_update(self._state, self._command, self._law, self._dt)
         self._tail_pub = self.create_counted_publisher(JointState, 'tail/setpoint', 10)
         self._fin_pub = self.create_counted_publisher(JointState, 'fins/setpoint', 10)
         self.create_subscription(GaitCommand, 'gait/command', self._on_command, COMMAND_QOS)
         self.create_timer(self._dt, self._tick)
+        self.create_timer(1.0 / self._robot.fin_servo.update_rate, self._fin_tick)
         self.rejected = 0
         self._last_tick: int | None = None
 
     def _on_parameters(self, params: list[Any]) -> Any:
-        """Refuse update_rate once running; frequency, offset, fin and enable act like a command."""
+        """Refuse robot_parameters once running; frequency, offset, fin and enable act like a command."""
         if not hasattr(self, '_dt'):
             return SetParametersResult(successful=True)  # declaration: the descriptors' ranges apply
         frequency, offset, enable = self._command
         fin = self._fin
         for param in params:
-            if param.name == 'update_rate':
-                return SetParametersResult(successful=False, reason='update_rate: read at start-up only')
+            if param.name == 'robot_parameters':
+                return SetParametersResult(successful=False, reason='robot_parameters: read at start-up only')
             if param.name == 'frequency':
                 frequency = float(param.value)
             elif param.name == 'offset':
@@ -123,14 +129,14 @@ class GaitNode(PublishCounts, Node):
             self.rejected += 1
             self.get_logger().warning(f'gait/command rejected: {reason}; keeping the last valid command')
             return
-        self._queued.put(msg.header.stamp, (np.array([msg.frequency, msg.offset, 1.0 if msg.enable else 0.0]),
-                                            float(msg.pectoral_fin_angle)))
+        self._queued_gait.put(msg.header.stamp, np.array([msg.frequency, msg.offset, 1.0 if msg.enable else 0.0]))
+        self._queued_fin.put(msg.header.stamp, float(msg.pectoral_fin_angle))
 
     def _tick(self) -> None:
         now = self.get_clock().now()
-        due = self._queued.due(now.nanoseconds)
+        due = self._queued_gait.due(now.nanoseconds)
         if due:
-            self._command, self._fin = due[-1]  # of those due, the last stamped is in force
+            self._command = due[-1]  # of those due, the last stamped is in force
         # Integrate the phase over the time that really passed: a timer that fell behind (a loaded
         # machine, a free-running sim) skips ticks, and a fixed dt would then slow and skew the beat.
         dt = self._dt if self._last_tick is None else (now.nanoseconds - self._last_tick) * 1e-9
@@ -145,8 +151,14 @@ class GaitNode(PublishCounts, Node):
         tail.position = [float(v) for v in kin[:3]]
         tail.velocity = [float(v) for v in kin[3:6]]
         self._tail_pub.publish(tail)
+
+    def _fin_tick(self) -> None:
+        now = self.get_clock().now()
+        due = self._queued_fin.due(now.nanoseconds)
+        if due:
+            self._fin = due[-1]
         fins = JointState()
-        fins.header.stamp = stamp
+        fins.header.stamp = now.to_msg()
         fins.name = list(FIN_JOINTS)
         fins.position = [self._fin, self._fin]
         fins.velocity = [0.0, 0.0]

@@ -169,6 +169,7 @@ class Barycenter:
     microsteps: float = _spec(D.DIMENSIONLESS, 1.0, 256.0)
     max_step_rate: float = _spec(D.STEP_RATE, 1.0, 1e6)
     max_step_acceleration: float = _spec(D.STEP_ACCELERATION, 1.0, 1e8)
+    update_rate: float = _spec(D.FREQUENCY, 1.0, 10000.0)
 
 
 @dataclass(frozen=True)

@@ -12,12 +12,10 @@
     joint_state_rate: 50.0
 /**/gait_node:
   ros__parameters:
-    update_rate: 50.0
     frequency: 0.0
     offset: 0.0
     pectoral_fin_angle: 0.0
     enable: false
 /**/barycenter_node:
   ros__parameters:
-    update_rate: 100.0
     initial_position: 0.0

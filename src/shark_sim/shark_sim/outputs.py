@@ -1,18 +1,13 @@
-"""The simulator's messages, built as CDR bytes (:mod:`shark_sim.wire`) from the model's numbers.
+"""The simulator's sensor and ground-truth messages, built as CDR bytes (:mod:`shark_sim.wire`).
 
 :class:`SensorMessages` turns sensor samples into Imu, MagneticField, FluidPressure,
 PoseWithCovarianceStamped (depth from pressure) and Range, each covariance from the
-formula of the noise the sensor model draws; :class:`JointTree` turns the servo bank
-and the weight into joint_states and /tf along the URDF's joints, and gives the
-fixed joints' /tf_static; :class:`Odometry` and :class:`Clock` are ground truth and
-sim time. All in ROS frames (ENU ``odom``, FLU ``base_link``).
+formula of the noise the sensor model draws (:class:`shark_sim.sensors.SensorSuite`);
+:class:`Odometry` and :class:`Clock` are ground truth and sim time. The joints and
+/tf are :mod:`shark_sim.joint_tree`'s. All in ROS frames (ENU ``odom``, FLU ``base_link``).
 """
 
 from __future__ import annotations
-
-import xml.etree.ElementTree as ET
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,16 +15,12 @@ from numpy.typing import NDArray
 from shark_description.parameters import SharkParameters
 from shark_sim.frames import (
     R_enu_flu,
-    axis_angle_quaternion,
     frd_to_flu,
     ned_to_enu,
     quaternion_from_matrix,
-    quaternion_multiply,
-    rpy_matrix,
 )
 from shark_sim.sensors import ImuSample, SensorSuite
 from shark_sim.wire import Template
-from shark_types import typestore
 
 FloatArray = NDArray[np.float64]
 ULTRASOUND = 0  # sensor_msgs/Range radiation_type
@@ -89,116 +80,6 @@ class SensorMessages:
         self._range.stamp(ns)
         self._range_value([distance])
         return self._range.payload()
-
-
-@dataclass(frozen=True)
-class UrdfJoint:
-    """A joint's place in the tree: origin in the parent, axis, type."""
-
-    name: str
-    kind: str
-    parent: str
-    child: str
-    xyz: FloatArray
-    rotation: FloatArray
-    axis: FloatArray
-
-    @property
-    def quaternion(self) -> FloatArray:
-        """The origin's rotation as a quaternion (x, y, z, w)."""
-        return quaternion_from_matrix(self.rotation)
-
-
-def read_joints(path: Path) -> list[UrdfJoint]:
-    """The joints of a URDF file."""
-    joints = []
-
-    def numbers(element: ET.Element | None, key: str, default: str) -> list[float]:
-        return [float(v) for v in (element.get(key, default) if element is not None else default).split()]
-
-    for joint in ET.parse(path).getroot().findall('joint'):
-        parent, child = joint.find('parent'), joint.find('child')
-        joints.append(UrdfJoint(
-            joint.get('name', ''), joint.get('type', ''),
-            parent.get('link', '') if parent is not None else '', child.get('link', '') if child is not None else '',
-            np.array(numbers(joint.find('origin'), 'xyz', '0 0 0')),
-            rpy_matrix(*numbers(joint.find('origin'), 'rpy', '0 0 0')),
-            np.array(numbers(joint.find('axis'), 'xyz', '1 0 0'))))
-    return joints
-
-
-def _transforms(count: int) -> list[str]:
-    return [f'transforms[{i}]' for i in range(count)]
-
-
-class JointTree:
-    """joint_states and /tf from joint positions; /tf_static of the fixed joints.
-
-    Args:
-        urdf: The robot's URDF file.
-        names: The joints joint_states reports, in order (the servo bank's, then the weight's).
-
-    """
-
-    def __init__(self, urdf: Path, names: tuple[str, ...]) -> None:
-        joints = read_joints(urdf)
-        self._moving = [j for j in joints if j.kind != 'fixed']
-        self._fixed = [j for j in joints if j.kind == 'fixed']
-        self._index = {name: i for i, name in enumerate(names)}
-        self._origins = {j.name: j.quaternion for j in joints}
-        self._states = Template('sensor_msgs/msg/JointState', {
-            'name': list(names), 'position': np.zeros(len(names)), 'velocity': np.zeros(len(names))})
-        self._state_values = self._states.writer(['position', 'velocity'])
-        frames = [('odom', 'base_link'), *((j.parent, j.child) for j in self._moving)]
-        self._tf = self._tf_template(frames)
-        self._tf_values = self._tf.writer([p for t in _transforms(len(frames)) for p in (
-            *_paths(f'{t}.transform.translation', _XYZ), *_paths(f'{t}.transform.rotation', _XYZW))])
-
-    @staticmethod
-    def _tf_template(frames: list[tuple[str, str]]) -> Template:
-        store_fields: dict[str, object] = {'transforms': [_transform_stamped(p, c) for p, c in frames]}
-        return Template('tf2_msgs/msg/TFMessage', store_fields)
-
-    def joint_states(self, ns: int, positions: FloatArray, rates: FloatArray) -> bytes:
-        """JointState of every joint: positions and rates in the names' order."""
-        self._states.stamp(ns)
-        self._state_values(np.concatenate([positions, rates]))
-        return self._states.payload()
-
-    def tf(self, ns: int, base_xyz: FloatArray, base_quaternion: FloatArray, positions: FloatArray) -> bytes:
-        """/tf: odom -> base_link, then each moving joint at its position (absent names: 0)."""
-        values = [base_xyz, base_quaternion]
-        for joint in self._moving:
-            index = self._index.get(joint.name)
-            q = float(positions[index]) if index is not None else 0.0
-            origin = self._origins[joint.name]
-            if joint.kind == 'prismatic':
-                values += [joint.xyz + joint.rotation @ (joint.axis * q), origin]
-            else:
-                values += [joint.xyz, quaternion_multiply(origin, axis_angle_quaternion(joint.axis, q))]
-        self._tf.stamp(ns)
-        self._tf_values(np.concatenate(values))
-        return self._tf.payload()
-
-    def tf_static(self, ns: int) -> bytes:
-        """/tf_static: every fixed joint's origin."""
-        template = self._tf_template([(j.parent, j.child) for j in self._fixed])
-        template.writer([p for t in _transforms(len(self._fixed)) for p in (
-            *_paths(f'{t}.transform.translation', _XYZ), *_paths(f'{t}.transform.rotation', _XYZW))])(
-            np.concatenate([v for j in self._fixed for v in (j.xyz, self._origins[j.name])]))
-        template.stamp(ns)
-        return template.payload()
-
-
-def _transform_stamped(parent: str, child: str) -> object:
-    store = typestore()
-    header = store.types['std_msgs/msg/Header'](
-        stamp=store.types['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id=parent)
-    vector = store.types['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)
-    rotation = store.types['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0)
-    transform = store.types['geometry_msgs/msg/Transform'](translation=vector, rotation=rotation)
-    return store.types['geometry_msgs/msg/TransformStamped'](header=header, child_frame_id=child,
-                                                             transform=transform)
 
 
 class Odometry:

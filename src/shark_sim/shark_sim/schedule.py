@@ -1,0 +1,80 @@
+"""When the simulator's outputs are due: each on its own rate, each sample held for its part's latency.
+
+Times are sim seconds from the start, steps are counts of the integration step
+``dt`` (s). An output is due at the first step whose time reaches its due time
+within :data:`EPS`; a sample waits in a queue on its release time (its
+measurement time plus the part's latency), ties released in the order taken.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+from dataclasses import dataclass
+from typing import Generic, TypeVar
+
+EPS = 1e-12  # sim time (s) within which an output or a release counts as due
+
+Key = TypeVar('Key')
+Item = TypeVar('Item')
+
+
+@dataclass
+class _Output(Generic[Key]):
+    key: Key
+    period: float  # s
+    due: float  # s
+
+
+class OutputSchedule(Generic[Key, Item]):
+    """Periodic outputs, first due at t = 0, and the samples waiting for their release.
+
+    Args:
+        dt: The integration step, s.
+
+    """
+
+    def __init__(self, dt: float) -> None:
+        self._dt = dt
+        self._outputs: list[_Output[Key]] = []
+        self._pending: list[tuple[float, int, Item]] = []
+        self._order = itertools.count()
+
+    def add(self, key: Key, period: float) -> None:
+        """An output every ``period`` s from t = 0, in the order added among those due at one step."""
+        self._outputs.append(_Output(key, period, 0.0))
+
+    def step_reaching(self, steps: int, time: float) -> int:
+        """The first step count after ``steps`` at which sim time reaches ``time`` (s)."""
+        step = max(steps + 1, math.ceil((time - EPS) / self._dt) - 1)
+        while step * self._dt + EPS < time:
+            step += 1
+        return step
+
+    def next_event(self, steps: int) -> int:
+        """The first step count after ``steps`` at which an output is due or a sample is released."""
+        events = [self.step_reaching(steps, output.due) for output in self._outputs]
+        if self._pending:
+            events.append(self.step_reaching(steps, self._pending[0][0]))
+        return min(events)
+
+    def due(self, time: float) -> list[Key]:
+        """The outputs due at sim time ``time`` (s), each then scheduled one period on."""
+        keys = []
+        for output in self._outputs:
+            if time + EPS >= output.due:
+                output.due += output.period
+                keys.append(output.key)
+        return keys
+
+    def hold(self, release: float, item: Item) -> None:
+        """Keep ``item`` until sim time ``release`` (s)."""
+        heapq.heappush(self._pending, (release, next(self._order), item))
+
+    def released(self, time: float) -> list[Item]:
+        """The items whose release time is reached at ``time`` (s), in release order, taken off the queue."""
+        out = []
+        while self._pending and self._pending[0][0] <= time + EPS:
+            out.append(heapq.heappop(self._pending)[2])
+        return out

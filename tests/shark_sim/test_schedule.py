@@ -1,0 +1,40 @@
+"""The output schedule: outputs on their own rates, samples released after their latency, in order."""
+
+from __future__ import annotations
+
+from shark_sim.schedule import OutputSchedule
+
+DT = 0.001
+
+
+def test_outputs_fall_due_at_their_rates_from_t_0() -> None:
+    schedule: OutputSchedule[str, str] = OutputSchedule(DT)
+    schedule.add('imu', 0.01)
+    schedule.add('depth', 0.05)
+    due = {}
+    for step in range(101):
+        for key in schedule.due(step * DT):
+            due.setdefault(key, []).append(step)
+    assert due['imu'] == list(range(0, 101, 10))
+    assert due['depth'] == [0, 50, 100]
+
+
+def test_next_event_is_the_nearest_output_or_release() -> None:
+    schedule: OutputSchedule[str, str] = OutputSchedule(DT)
+    schedule.add('imu', 0.01)
+    schedule.due(0.0)
+    assert schedule.next_event(0) == 10
+    schedule.hold(0.004, 'sample')
+    assert schedule.next_event(0) == 4
+    assert schedule.next_event(7) == 8, 'a release already past is due at the next step'
+
+
+def test_held_items_leave_in_release_order_ties_in_the_order_held() -> None:
+    schedule: OutputSchedule[str, str] = OutputSchedule(DT)
+    schedule.hold(0.040, 'pressure')
+    schedule.hold(0.010, 'imu')
+    schedule.hold(0.010, 'mag')
+    assert schedule.released(0.009) == []
+    assert schedule.released(0.010) == ['imu', 'mag']
+    assert schedule.released(1.0) == ['pressure']
+    assert schedule.released(2.0) == []
