@@ -46,7 +46,7 @@ def test_sensors_publish_after_their_latency(sim: Any, params: SharkParameters) 
     for key, topic, typename in (('imu', Topic.IMU, 'sensor_msgs/msg/Imu'),
                                  ('pressure', Topic.FLUID_PRESSURE, 'sensor_msgs/msg/FluidPressure'),
                                  ('range', Topic.RANGE, 'sensor_msgs/msg/Range')):
-        publisher = sim._publishers[topic]
+        publisher = sim._topic_publishers[topic]
         publisher.publish = lambda raw, key=key, typename=typename: published[key].append(
             (sim.sim_time, stamp_s(store.deserialize_cdr(raw, typename))))
     for _ in range(50):
@@ -63,7 +63,7 @@ def test_divergence_stops_stepping_and_publishing(sim: Any, params: SharkParamet
     state[2], state[6] = 5.0, 12.0  # far faster than the shark can swim
     sim._simulation = Simulation(params, SimulationConfig(), sim._emit, state=state)
     count: list[Any] = []
-    sim._publishers[Topic.ODOMETRY].publish = count.append
+    sim._topic_publishers[Topic.ODOMETRY].publish = count.append
     sim._tick()
     steps = sim._simulation.steps
     sim._tick()

@@ -94,7 +94,7 @@ class SimNode(PublishCounts, Node):
                 self._gate = LockstepGate({'tail': 1.0 / self._params.joint_servo.update_rate,
                                            'fins': 1.0 / self._params.fin_servo.update_rate,
                                            'weight': 1.0 / self._params.barycenter.update_rate}, start_ns / _NS)
-        self._publishers = {topic: self.create_counted_publisher(kind, name, qos)
+        self._topic_publishers = {topic: self.create_counted_publisher(kind, name, qos)
                             for topic, (name, kind, qos) in _TOPICS.items()}
         static_qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._tf_static_pub = self.create_counted_publisher(TFMessage, '/tf_static', static_qos)
@@ -231,7 +231,7 @@ class SimNode(PublishCounts, Node):
             request_stop()
 
     def _emit(self, topic: Topic, payload: bytes) -> None:
-        self._publishers[topic].publish(payload)
+        self._topic_publishers[topic].publish(payload)
 
     def _lockstep_watchdog(self) -> None:
         assert self._gate is not None
