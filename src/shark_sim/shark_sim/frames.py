@@ -10,64 +10,97 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from shark_sim.model.dynamics import R_zyx
 
 FloatArray = NDArray[np.float64]
 
-_P = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-_Q = np.diag([1.0, -1.0, -1.0])
+# Compiled: the simulator converts every published state with these, hundreds of times per sim second.
+_jit = njit(cache=True, nogil=True, error_model='numpy')
 
 
+@_jit
 def ned_to_enu(position: FloatArray) -> FloatArray:
     """(north, east, down) -> (east, north, up), m."""
-    return np.array([position[1], position[0], -position[2]])
+    out = np.empty(3)
+    out[0], out[1], out[2] = position[1], position[0], -position[2]
+    return out
 
 
+@_jit
 def frd_to_flu(vector: FloatArray) -> FloatArray:
     """Body (forward, right, down) -> (forward, left, up)."""
-    return np.array([vector[0], -vector[1], -vector[2]])
+    out = np.empty(3)
+    out[0], out[1], out[2] = vector[0], -vector[1], -vector[2]
+    return out
 
 
+@_jit
 def R_enu_flu(phi: float, theta: float, psi: float) -> FloatArray:
-    """Rotation (3, 3) from body FLU to ENU for NED/FRD Euler angles (rad)."""
-    return _P @ R_zyx(phi, theta, psi) @ _Q
+    """Rotation (3, 3) from body FLU to ENU for NED/FRD Euler angles (rad): P R_zyx Q, the permutations applied."""
+    rot = R_zyx(phi, theta, psi)
+    out = np.empty((3, 3))
+    for j in range(3):
+        sign = 1.0 if j == 0 else -1.0  # Q: FLU -> FRD flips y and z
+        out[0, j] = sign * rot[1, j]  # P: ENU's x is NED's east, y its north, z minus its down
+        out[1, j] = sign * rot[0, j]
+        out[2, j] = -sign * rot[2, j]
+    return out
 
 
+@_jit
 def quaternion_from_matrix(rot: FloatArray) -> FloatArray:
     """Unit quaternion (x, y, z, w), w >= 0, of a rotation matrix (Shepperd's method)."""
-    trace = float(np.trace(rot))
+    trace = rot[0, 0] + rot[1, 1] + rot[2, 2]
+    q = np.empty(4)
     if trace > 0.0:
         s = 2.0 * math.sqrt(trace + 1.0)
-        q = np.array([(rot[2, 1] - rot[1, 2]) / s, (rot[0, 2] - rot[2, 0]) / s, (rot[1, 0] - rot[0, 1]) / s, s / 4])
+        q[0] = (rot[2, 1] - rot[1, 2]) / s
+        q[1] = (rot[0, 2] - rot[2, 0]) / s
+        q[2] = (rot[1, 0] - rot[0, 1]) / s
+        q[3] = s / 4
     else:
-        i = int(np.argmax(np.diag(rot)))
+        i = 0
+        if rot[1, 1] > rot[i, i]:
+            i = 1
+        if rot[2, 2] > rot[i, i]:
+            i = 2
         j, k = (i + 1) % 3, (i + 2) % 3
         s = 2.0 * math.sqrt(1.0 + rot[i, i] - rot[j, j] - rot[k, k])
-        q = np.empty(4)
         q[i] = s / 4
         q[j] = (rot[j, i] + rot[i, j]) / s
         q[k] = (rot[k, i] + rot[i, k]) / s
         q[3] = (rot[k, j] - rot[j, k]) / s
-    q /= np.linalg.norm(q)
-    out: FloatArray = -q if q[3] < 0 else q
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    sign = -1.0 if q[3] < 0 else 1.0
+    for n in range(4):
+        q[n] = sign * q[n] / norm
+    return q
+
+
+@_jit
+def quaternion_multiply(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Hamilton product a b of quaternions (x, y, z, w): rotation b, then a."""
+    ax, ay, az, aw = a[0], a[1], a[2], a[3]
+    bx, by, bz, bw = b[0], b[1], b[2], b[3]
+    out = np.empty(4)
+    out[0] = aw * bx + ax * bw + ay * bz - az * by
+    out[1] = aw * by - ax * bz + ay * bw + az * bx
+    out[2] = aw * bz + ax * by - ay * bx + az * bw
+    out[3] = aw * bw - ax * bx - ay * by - az * bz
     return out
 
 
-def quaternion_multiply(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Hamilton product a b of quaternions (x, y, z, w): rotation b, then a."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
-
-
+@_jit
 def axis_angle_quaternion(axis: FloatArray, angle: float) -> FloatArray:
     """Quaternion (x, y, z, w) of a rotation by ``angle`` (rad) about the unit ``axis``."""
     half = 0.5 * angle
     s = math.sin(half)
-    return np.array([axis[0] * s, axis[1] * s, axis[2] * s, math.cos(half)])
+    out = np.empty(4)
+    out[0], out[1], out[2], out[3] = axis[0] * s, axis[1] * s, axis[2] * s, math.cos(half)
+    return out
 
 
 def axis_angle_matrix(axis: FloatArray, angle: float) -> FloatArray:

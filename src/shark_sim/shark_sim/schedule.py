@@ -25,6 +25,7 @@ class _Output(Generic[Key]):
     key: Key
     period: float  # s
     due: float  # s
+    due_step: int  # the first step count whose time reaches ``due``
 
 
 class OutputSchedule(Generic[Key, Item]):
@@ -38,12 +39,12 @@ class OutputSchedule(Generic[Key, Item]):
     def __init__(self, dt: float) -> None:
         self._dt = dt
         self._outputs: list[_Output[Key]] = []
-        self._pending: list[tuple[float, int, Item]] = []
+        self._pending: list[tuple[float, int, int, Item]] = []  # (release s, its step, order, item)
         self._order = itertools.count()
 
     def add(self, key: Key, period: float) -> None:
         """An output every ``period`` s from t = 0, in the order added among those due at one step."""
-        self._outputs.append(_Output(key, period, 0.0))
+        self._outputs.append(_Output(key, period, 0.0, 0))
 
     def step_reaching(self, steps: int, time: float) -> int:
         """The first step count after ``steps`` at which sim time reaches ``time`` (s)."""
@@ -54,10 +55,12 @@ class OutputSchedule(Generic[Key, Item]):
 
     def next_event(self, steps: int) -> int:
         """The first step count after ``steps`` at which an output is due or a sample is released."""
-        events = [self.step_reaching(steps, output.due) for output in self._outputs]
+        # Each output's step is worked out once, when its due time moves; step_reaching is monotonic in
+        # ``steps``, so the earliest of them, or else the next step, is the same as working each out anew.
+        first = min(output.due_step for output in self._outputs)
         if self._pending:
-            events.append(self.step_reaching(steps, self._pending[0][0]))
-        return min(events)
+            first = min(first, self._pending[0][1])
+        return max(steps + 1, first)
 
     def due(self, time: float) -> list[Key]:
         """The outputs due at sim time ``time`` (s), each then scheduled one period on."""
@@ -65,16 +68,17 @@ class OutputSchedule(Generic[Key, Item]):
         for output in self._outputs:
             if time + EPS >= output.due:
                 output.due += output.period
+                output.due_step = self.step_reaching(0, output.due)
                 keys.append(output.key)
         return keys
 
     def hold(self, release: float, item: Item) -> None:
         """Keep ``item`` until sim time ``release`` (s)."""
-        heapq.heappush(self._pending, (release, next(self._order), item))
+        heapq.heappush(self._pending, (release, self.step_reaching(0, release), next(self._order), item))
 
     def released(self, time: float) -> list[Item]:
         """The items whose release time is reached at ``time`` (s), in release order, taken off the queue."""
         out = []
         while self._pending and self._pending[0][0] <= time + EPS:
-            out.append(heapq.heappop(self._pending)[2])
+            out.append(heapq.heappop(self._pending)[3])
         return out

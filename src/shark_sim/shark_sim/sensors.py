@@ -14,10 +14,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from shark_description.parameters import SharkParameters
-from shark_sim.frames import R_enu_flu, frd_to_flu, quaternion_from_matrix
+from shark_sim.frames import R_enu_flu, quaternion_from_matrix
 from shark_sim.model.dynamics import R_zyx, specific_force
 
 FloatArray = NDArray[np.float64]
@@ -41,6 +42,51 @@ class ImuSample:
     orientation: FloatArray
 
 
+# _imu_sample's constants, in order.
+(_C_ACCEL_WALK, _C_GYRO_WALK, _C_ACCEL_NOISE, _C_GYRO_NOISE, _C_MAG_NOISE, _C_ORIENTATION_NOISE, _C_ACCEL_STEP,
+ _C_GYRO_STEP, _C_MAG_STEP, _C_ACCEL_RANGE, _C_GYRO_RANGE, _C_MAG_RANGE, _C_X, _C_Z, _C_G) = range(15)
+
+
+@njit(cache=True, nogil=True, error_model='numpy')
+def _read(value: float, noise: float, step: float, limit: float) -> float:
+    """A reading: value plus its noise, quantized to the resolution ``step`` (round half even), saturated."""
+    value = value + noise
+    if step > 0.0:
+        value = np.rint(value / step) * step
+    return min(max(value, -limit), limit)
+
+
+@njit(cache=True, nogil=True, error_model='numpy')
+def _imu_sample(x: FloatArray, nu_dot: FloatArray, z: FloatArray, accel_bias: FloatArray, gyro_bias: FloatArray,
+                c: FloatArray) -> FloatArray:
+    """One IMU sample from 18 standard normal draws ``z``: (19,) of FLU specific force (m/s^2), rate (rad/s),
+    field (T), the ENU<-FLU quaternion (x, y, z, w), then the walked accelerometer and gyroscope biases (FRD).
+
+    The biases random-walk first (draws 0-5), then white noise of the output bandwidth adds to each axis
+    (accelerometer 6-8, gyroscope 9-11, magnetometer 12-14); the fusion's orientation jitters by 15-17 on
+    the Euler angles. Each scale multiplies a standard draw as numpy's normal(0, scale) does.
+    """
+    out = np.empty(19)
+    force = specific_force(x, nu_dot, c[_C_X], 0.0, c[_C_Z], c[_C_G])
+    rot = R_zyx(x[3], x[4], x[5])
+    sign = (1.0, -1.0, -1.0)  # FRD -> FLU
+    for axis in range(3):
+        accel_b = accel_bias[axis] + c[_C_ACCEL_WALK] * z[axis]
+        gyro_b = gyro_bias[axis] + c[_C_GYRO_WALK] * z[3 + axis]
+        out[13 + axis], out[16 + axis] = accel_b, gyro_b
+        field = (rot[0, axis] * EARTH_FIELD_NED[0] + rot[1, axis] * EARTH_FIELD_NED[1]
+                 + rot[2, axis] * EARTH_FIELD_NED[2])  # R^T b: the field in the body
+        out[axis] = sign[axis] * _read(force[axis] + accel_b, c[_C_ACCEL_NOISE] * z[6 + axis], c[_C_ACCEL_STEP],
+                                       c[_C_ACCEL_RANGE])
+        out[3 + axis] = sign[axis] * _read(x[9 + axis] + gyro_b, c[_C_GYRO_NOISE] * z[9 + axis], c[_C_GYRO_STEP],
+                                           c[_C_GYRO_RANGE])
+        out[6 + axis] = sign[axis] * _read(field, c[_C_MAG_NOISE] * z[12 + axis], c[_C_MAG_STEP], c[_C_MAG_RANGE])
+    jitter = c[_C_ORIENTATION_NOISE]
+    out[9:13] = quaternion_from_matrix(R_enu_flu(x[3] + jitter * z[15], x[4] + jitter * z[16],
+                                                 x[5] + jitter * z[17]))
+    return out
+
+
 class SensorSuite:
     """All three sensors of one robot, driven by one seeded generator."""
 
@@ -51,26 +97,21 @@ class SensorSuite:
         self._accel_bias = self._rng.normal(0.0, imu.accel_bias, 3)
         self._gyro_bias = self._rng.normal(0.0, imu.gyro_bias, 3)
         self._depth_bias = float(self._rng.normal(0.0, params.depth_sensor.bias))
+        bandwidth, dt = imu.rate / 2.0, 1.0 / imu.rate
+        self._imu_constants = np.array([
+            imu.accel_bias_random_walk * math.sqrt(dt), imu.gyro_bias_random_walk * math.sqrt(dt),
+            imu.accel_noise_density * math.sqrt(bandwidth), imu.gyro_noise_density * math.sqrt(bandwidth),
+            imu.mag_noise, imu.orientation_noise, imu.accel_resolution, imu.gyro_resolution, imu.mag_resolution,
+            imu.accel_range, imu.gyro_range, imu.mag_range, imu.x, imu.z, params.environment.g])
 
     def imu(self, x: FloatArray, nu_dot: FloatArray) -> ImuSample:
         """Sample the IMU for state ``x`` (12,) and body acceleration ``nu_dot`` (6,)."""
-        imu = self._p.imu
-        dt = 1.0 / imu.rate
-        rot = R_zyx(x[3], x[4], x[5])
-        specific = specific_force(x, nu_dot, imu.x, 0.0, imu.z, self._p.environment.g)
-        bandwidth = imu.rate / 2.0
-        self._accel_bias = self._accel_bias + self._rng.normal(0.0, imu.accel_bias_random_walk * math.sqrt(dt), 3)
-        self._gyro_bias = self._gyro_bias + self._rng.normal(0.0, imu.gyro_bias_random_walk * math.sqrt(dt), 3)
-        force = specific + self._accel_bias + self._rng.normal(0.0, imu.accel_noise_density
-                                                               * math.sqrt(bandwidth), 3)
-        rate = x[9:12] + self._gyro_bias + self._rng.normal(0.0, imu.gyro_noise_density * math.sqrt(bandwidth), 3)
-        field = rot.T @ EARTH_FIELD_NED + self._rng.normal(0.0, imu.mag_noise, 3)
-        force = np.clip(_quantize(force, imu.accel_resolution), -imu.accel_range, imu.accel_range)
-        rate = np.clip(_quantize(rate, imu.gyro_resolution), -imu.gyro_range, imu.gyro_range)
-        field = np.clip(_quantize(field, imu.mag_resolution), -imu.mag_range, imu.mag_range)
-        jitter = self._rng.normal(0.0, imu.orientation_noise, 3)
-        orientation = quaternion_from_matrix(R_enu_flu(x[3] + jitter[0], x[4] + jitter[1], x[5] + jitter[2]))
-        return ImuSample(frd_to_flu(force), frd_to_flu(rate), frd_to_flu(field), orientation)
+        # The sample's 18 normal draws in one call, in the order the model uses them: the two bias walks,
+        # then the accelerometer, gyroscope, magnetometer and orientation noise (three axes each).
+        out = _imu_sample(x, nu_dot, self._rng.standard_normal(18), self._accel_bias, self._gyro_bias,
+                          self._imu_constants)
+        self._accel_bias, self._gyro_bias = out[13:16], out[16:19]
+        return ImuSample(out[0:3], out[3:6], out[6:9], out[9:13])
 
     def imu_variances(self) -> tuple[float, float, float, float]:
         """Per-axis variances of orientation (rad^2), rate, specific force and field: the noise drawn above."""

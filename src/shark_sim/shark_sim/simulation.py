@@ -23,7 +23,7 @@ from shark_description.urdf import default_urdf_file
 from shark_sim import servo
 from shark_sim.joint_tree import JointTree
 from shark_sim.model import dynamics as dyn
-from shark_sim.model.vehicle import Vehicle, divergence
+from shark_sim.model.vehicle import Vehicle, divergence, diverging
 from shark_sim.outputs import Odometry, SensorMessages
 from shark_sim.schedule import OutputSchedule
 from shark_sim.sensors import SensorSuite
@@ -105,9 +105,13 @@ class Simulation:
                              (_Output.ALTITUDE, params.altimeter.rate),
                              (_Output.GROUND_TRUTH, config.joint_state_rate)):
             self._schedule.add(output, 1.0 / rate)
-        # Compile (or load) the stepping and dynamics kernels now, not inside the first chunk.
+        # Compile (or load) every kernel the outputs use now, on throwaway copies: inside the first chunk a
+        # compile would stall the node's first callback for seconds (and a signal with it).
         Vehicle(params, state=state).advance(servo.at_rest(servo.N_BANK), self._servo_limits, 0.0, self._dt, 1)
         self._vehicle.nu_dot(np.zeros(dyn.N_KIN), np.zeros(2), 0.0)
+        SensorSuite(params, config.seed).imu(state, np.zeros(6))
+        JointTree(default_urdf_file(), TAIL_JOINTS + FIN_JOINTS + (WEIGHT_JOINT,)).tf(
+            0, *self._odometry.pose(state), np.zeros(servo.N_BANK + 1))
 
     @property
     def steps(self) -> int:
@@ -163,8 +167,8 @@ class Simulation:
             chunk = min(end, self._schedule.next_event(self._steps)) - self._steps
             self._steps += self._step_chunk(chunk)
             x = self._vehicle.state
-            self.diverged = divergence(x)
-            if self.diverged is not None:
+            if diverging(x):  # compiled; the reason is worked out only when there is one
+                self.diverged = divergence(x)
                 return
             for output in self._schedule.due(self.sim_time):
                 self._sample(output, x)

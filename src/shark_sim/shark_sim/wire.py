@@ -10,6 +10,7 @@ are (rclpy Jazzy's ``Publisher.publish`` takes serialized bytes).
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Sequence
 from typing import Any
 
@@ -21,6 +22,7 @@ from shark_types.layout import DTYPES, layout
 
 _NODE_BASE, _NODE_NAME, _NODE_ARRAY = 1, 2, 3  # rosbags' Nodetype
 _NS = 1_000_000_000
+_TIME = struct.Struct('<iI')  # builtin_interfaces/Time: int32 sec, uint32 nanosec, little-endian CDR
 
 
 class Writer:
@@ -64,8 +66,11 @@ class Template:
         self._buffer = bytearray(raw)
         self._data = np.frombuffer(self._buffer, dtype=np.uint8)
         stamps = sorted(p[:-len('.sec')] for p in self.fields if p.endswith('stamp.sec') or p == 'clock.sec')
-        self._sec = self.writer([f'{p}.sec' for p in stamps])
-        self._nanosec = self.writer([f'{p}.nanosec' for p in stamps])
+        self._stamp_offsets = [self.fields[f'{p}.sec'].offset for p in stamps]
+        for path, offset in zip(stamps, self._stamp_offsets, strict=True):
+            if self.fields[f'{path}.nanosec'].offset != offset + _TIME.size // 2:
+                msg = f'{typename}: {path} is not a builtin_interfaces/Time (sec, nanosec)'
+                raise ValueError(msg)
 
     def writer(self, paths: Sequence[str]) -> Writer:
         """A writer into these fields, in this order; a numeric sequence or array counts each element."""
@@ -81,8 +86,9 @@ class Template:
 
     def stamp(self, ns: int) -> None:
         """Set every stamp of the message (headers, a clock) to ``ns`` nanoseconds."""
-        self._sec([ns // _NS] * self._sec.count)
-        self._nanosec([ns % _NS] * self._nanosec.count)
+        sec, nanosec = divmod(ns, _NS)
+        for offset in self._stamp_offsets:  # every message has one or a few: packed directly, no arrays
+            _TIME.pack_into(self._buffer, offset, sec, nanosec)
 
     def payload(self) -> bytes:
         """The message as it stands, CDR bytes to publish."""

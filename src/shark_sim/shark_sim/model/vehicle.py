@@ -44,7 +44,7 @@ def divergence(x: FloatArray) -> str | None:
 
 
 @njit(cache=True, nogil=True, error_model='numpy')
-def _diverging(x: FloatArray) -> bool:
+def diverging(x: FloatArray) -> bool:
     """divergence(x) is not None, compiled: the same tests in the same order."""
     if not math.isfinite(x.sum()):
         return True
@@ -83,7 +83,7 @@ def advance_steps(x: FloatArray, prm: FloatArray, mask: FloatArray, bank: FloatA
         for j in range(n_fins):
             fins[j] = bank[servo.FINS.start + j, servo.S_ANGLE]
         dyn.rk4_step_into(x, prm, kin, fins, x_w, m_inv, dt, work, rot, trans, x)
-        if _diverging(x):
+        if diverging(x):
             return k + 1
     return steps
 
