@@ -9,7 +9,9 @@
    in a paced sim_node (its ~/setpoint_age diagnostic): median and p99.
 3. Raw cyclonedds ping-pong between two processes on the same loopback, same
    run: half the round trip, median and p99, the floor the backend adds to.
-4. The bare model in the same run: the simulator's own compiled step
+4. The simulation core in the same run (``Simulation.advance`` with its outputs built
+   but not sent): sim_node's cost before the transport.
+5. The bare model in the same run: the simulator's own compiled step
    (``Vehicle.advance``, servo bank and RK4) alone, as a real-time factor: the
    ceiling the node's real-time factor is set beside.
 
@@ -40,6 +42,7 @@ from shark_description.parameters import load_parameters
 from shark_sim import servo
 from shark_sim.model import dynamics as dyn
 from shark_sim.model.vehicle import Vehicle
+from shark_sim.simulation import Simulation, SimulationConfig
 
 DOMAIN = int(os.environ.get('ROS_DOMAIN_ID', '61'))
 RELIABLE = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(10))
@@ -172,6 +175,17 @@ def bare_model_factor(seconds: float = 20.0) -> float:
     return seconds / (time.perf_counter() - start)
 
 
+def simulation_factor(seconds: float = 20.0) -> float:
+    """Sim seconds per wall second of the simulation core (``Simulation.advance``: model, sensors, messages as
+    CDR bytes, at 1 kHz with a beating tail) with no transport: what sim_node costs before DDS."""
+    sim = Simulation(load_parameters(), SimulationConfig(initial_depth=5.0), lambda topic, payload: None)
+    sim.set_setpoint(servo.TAIL, np.array([0.3, 0.4, 0.5]), np.array([1.0, 1.0, 1.0]))
+    sim.advance(1000)
+    start = time.perf_counter()
+    sim.advance(round(seconds * 1000))
+    return seconds / (time.perf_counter() - start)
+
+
 def main() -> int:
     if sys.argv[1:] == ['--echo']:
         echo_child()
@@ -186,9 +200,11 @@ def main() -> int:
         ros.try_shutdown()
     raw = raw_ping_pong()
     bare = bare_model_factor()
+    core = simulation_factor()
     rows = [
         ('sim_node real-time factor, 1 kHz, all topics', f'{rtf:.1f}x', f'bare model {bare:.0f}x',
          f'{rtf / bare:.3f}', '>= 50x'),
+        ('simulation core, no transport', f'{core:.0f}x', f'bare model {bare:.0f}x', f'{core / bare:.3f}', ''),
         ('bare model (Vehicle.advance) real-time factor', f'{bare:.0f}x', '', '', '>= 1000x'),
         ('setpoint -> receipt, median', f'{np.median(ages) * 1e3:.3f} ms',
          f'raw ping-pong {np.median(raw) * 1e3:.3f} ms', f'{np.median(ages) / np.median(raw):.2f}', '<= 1.5'),
