@@ -24,7 +24,9 @@ def test_plays_a_topic_subset_at_the_rate_with_clock(tmp_path: Path, params: Sha
     probe = Probe(domain)
     player = None
     try:
-        probe.watch('odom', 'nav_msgs/msg/Odometry', 100)
+        # Deep enough for the whole bag: a probe starved of CPU on a loaded machine must not drop from its
+        # own history what the player did deliver.
+        probe.watch('odom', 'nav_msgs/msg/Odometry', 1000)
         probe.watch('imu/data', 'sensor_msgs/msg/Imu', 100)
         probe.watch('/clock', 'rosgraph_msgs/msg/Clock', qos_profile_sensor_data)
         player = subprocess.Popen([sys.executable, '-m', 'shark_bag.play', str(tmp_path / 'turn'), '--rate', '5',
