@@ -23,7 +23,7 @@ from tests.integration.probe import ROSOUT_QOS, Probe, stamp_s, write_params
 
 pytestmark = pytest.mark.slow
 
-SENSOR_TOPICS = {  # topic: (type, expected rate in Hz from the parameters)
+SENSOR_TOPICS = {  # topic: (type, the part whose rate in the robot parameters it has)
     'imu/data': ('sensor_msgs/msg/Imu', 'imu'),
     'imu/mag': ('sensor_msgs/msg/MagneticField', 'imu'),
     'depth/pressure': ('sensor_msgs/msg/FluidPressure', 'depth'),
@@ -31,17 +31,20 @@ SENSOR_TOPICS = {  # topic: (type, expected rate in Hz from the parameters)
     'altimeter/range': ('sensor_msgs/msg/Range', 'altimeter'),
 }
 OTHER_TOPICS = {
-    'joint_states': ('sensor_msgs/msg/JointState', 50.0),
-    'odom': ('nav_msgs/msg/Odometry', 50.0),
-    '/tf': ('tf2_msgs/msg/TFMessage', 50.0),
-    'tail/setpoint': ('sensor_msgs/msg/JointState', 50.0),
-    'fins/setpoint': ('sensor_msgs/msg/JointState', 50.0),
-    'barycenter/state': ('shark_interfaces/msg/BarycenterState', 100.0),
+    'joint_states': ('sensor_msgs/msg/JointState', 'ground_truth'),
+    'odom': ('nav_msgs/msg/Odometry', 'ground_truth'),
+    '/tf': ('tf2_msgs/msg/TFMessage', 'ground_truth'),
+    'tail/setpoint': ('sensor_msgs/msg/JointState', 'joint_servo'),
+    'fins/setpoint': ('sensor_msgs/msg/JointState', 'fin_servo'),
+    'barycenter/state': ('shark_interfaces/msg/BarycenterState', 'barycenter'),
 }
+GROUND_TRUTH_RATE = 50.0  # sim_node's joint_state_rate in write_params' file
 
 
-def rate_of(params: SharkParameters, sensor: str) -> float:
-    return {'imu': params.imu.rate, 'depth': params.depth_sensor.rate, 'altimeter': params.altimeter.rate}[sensor]
+def rate_of(params: SharkParameters, part: str) -> float:
+    return {'imu': params.imu.rate, 'depth': params.depth_sensor.rate, 'altimeter': params.altimeter.rate,
+            'ground_truth': GROUND_TRUTH_RATE, 'joint_servo': params.joint_servo.update_rate,
+            'fin_servo': params.fin_servo.update_rate, 'barycenter': params.barycenter.update_rate}[part]
 
 
 @pytest.fixture(scope='module')
@@ -81,7 +84,7 @@ def test_rates_match_their_parameters(paced: tuple[Graph, Probe], params: SharkP
     probe.spin_for(5.0)
     elapsed = time.monotonic() - start
     expected = {t: rate_of(params, s) for t, (_, s) in SENSOR_TOPICS.items()}
-    expected |= {t: r for t, (_, r) in OTHER_TOPICS.items()}
+    expected |= {t: rate_of(params, s) for t, (_, s) in OTHER_TOPICS.items()}
     for topic, rate in expected.items():
         measured = len(probe.samples[topic]) / elapsed
         rates = {t: round(len(probe.samples[t]) / elapsed, 1) for t in expected}

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
-from shark_description.parameters import SharkParameters
+from shark_description.parameters import SharkParameters, default_parameter_file, load_parameters
 from shark_sim.model.vehicle import MAX_PITCH, MAX_SPEED, divergence
 from shark_sim.simulation import Simulation, SimulationConfig, Topic
 from shark_types import typestore
@@ -111,16 +113,22 @@ def _watch_until(sim: Any, done: Callable[[], bool], what: str) -> None:
 
 
 def test_lockstep_holds_at_0_for_the_graph_then_each_frame_until_its_inputs_come(
-        ros_init: Callable[..., None], params: SharkParameters) -> None:
+        ros_init: Callable[..., None], params: SharkParameters, tmp_path: Path) -> None:
     from shark_backend import Node, message
     from shark_sim.sim_node import FIN_JOINTS, TAIL_JOINTS, SimNode
 
-    ros_init('-p', 'real_time:=false', '-p', 'lockstep:=true', '-p', 'lockstep_timeout:=0.05')
+    # A barycenter device reporting twice a servo frame, so the node holds at inputs of two periods.
+    packaged = default_parameter_file().read_text(encoding='utf-8')
+    robot = tmp_path / 'robot.yaml'
+    robot.write_text(re.sub(r'(barycenter:\n(?:  .*\n)*?  update_rate: \{value: )[0-9.]+',
+                            lambda m: f'{m.group(1)}{2 * params.joint_servo.update_rate}', packaged), encoding='utf-8')
+    frame = 1.0 / params.joint_servo.update_rate
+    weight_period = 1.0 / load_parameters(robot).barycenter.update_rate
+    assert weight_period == pytest.approx(frame / 2)
+    ros_init('-p', 'real_time:=false', '-p', 'lockstep:=true', '-p', 'lockstep_timeout:=0.05',
+             '-p', f'robot_parameters:={robot}')
     sim = SimNode()
     controller = None
-    frame = 1.0 / params.joint_servo.update_rate
-    weight_period = 1.0 / params.barycenter.update_rate
-    assert 2 * weight_period <= frame, 'the steps below assume the weight reports at least twice a frame'
     try:
         for _ in range(5):
             sim._tick()

@@ -83,7 +83,7 @@ barycenter:
   microsteps: {value: 8, unit: "1", source: "chosen: 1/8 microstepping driver, 1.25 um of travel per microstep"}
   max_step_rate: {value: 8000, unit: steps/s, source: "chosen: 10 mm/s travel, well inside a small stepper's pull-out torque at 14.8 V"}
   max_step_acceleration: {value: 16000, unit: steps/s^2, source: "chosen: 20 mm/s^2, reaches full speed in 0.5 s"}
-  update_rate: {value: 100.0, unit: Hz, source: "chosen: the device's control loop and state report every 10 ms, fast against the 0.5 s acceleration ramp"}
+  update_rate: {value: 50.0, unit: Hz, source: "chosen: the device's control loop and state report on the servo frame (20 ms), fast against the 0.5 s acceleration ramp; one rate for every actuator lets lockstep hold once a frame (at 100 Hz it held twice, and the main job took about a third longer)"}
 
 gait:
   amplitudes: {value: [8.5, 23.17, 29.27], unit: deg, source: "paper: gait law amplitudes A_1..A_3"}
