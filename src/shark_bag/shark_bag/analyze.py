@@ -28,7 +28,8 @@ from rosbags.rosbag2 import Reader
 
 from shark_bag.columns import decode_columns
 from shark_bag.errors import BagError
-from shark_description.parameters import SharkParameters, load_parameters
+from shark_description.errors import ParameterError
+from shark_description.parameters import SharkParameters, add_robot_parameters_argument, load_parameter_files
 from shark_sim import metrics
 from shark_sim.reproduce import finite_or_none
 from shark_types import typestore
@@ -274,8 +275,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('bags', type=Path, nargs='+', help='bag folders')
     parser.add_argument('--out', type=Path, default=Path('out/analysis'), help='output folder')
     parser.add_argument('--settle', type=float, default=10.0, help='seconds skipped at each segment start')
+    add_robot_parameters_argument(parser)
     args = parser.parse_args(argv)
-    params = load_parameters()
+    try:
+        params = load_parameter_files(args.params)
+    except (ParameterError, OSError) as err:
+        print(f'shark-analyze: {err}', file=sys.stderr)
+        return 2
     args.out.mkdir(parents=True, exist_ok=True)
     start = time.monotonic()
     results = []

@@ -25,7 +25,7 @@ from shark_backend import (
 from shark_backend.counting import PublishCounts
 from shark_control import stepper
 from shark_control.commands import COMMAND_QOS, CommandQueue
-from shark_description.parameters import load_parameters
+from shark_description.parameters import ROBOT_PARAMETERS_DESCRIPTION, load_parameter_string
 
 BarycenterCommand = message('shark_interfaces/msg/BarycenterCommand')
 BarycenterState = message('shark_interfaces/msg/BarycenterState')
@@ -37,8 +37,8 @@ class BarycenterNode(PublishCounts, Node):
     def __init__(self) -> None:
         super().__init__('barycenter_node')
         self.declare_parameter('robot_parameters', '', ParameterDescriptor(
-            description='robot parameter file (the barycenter device); empty for the packaged one'))
-        bary = load_parameters(str(self.get_parameter('robot_parameters').value) or None).barycenter
+            description=ROBOT_PARAMETERS_DESCRIPTION))
+        bary = load_parameter_string(str(self.get_parameter('robot_parameters').value)).barycenter
         self.declare_parameter('initial_position', 0.0, ParameterDescriptor(
             description='where the weight sits at power-up (unknown to the device), m',
             floating_point_range=[FloatingPointRange(from_value=-bary.travel, to_value=bary.travel, step=0.0)]))

@@ -31,7 +31,7 @@ from shark_backend.counting import PublishCounts
 from shark_control import gait
 from shark_control.commands import COMMAND_QOS, CommandQueue
 from shark_description.joints import FIN_JOINTS, TAIL_JOINTS
-from shark_description.parameters import load_parameters
+from shark_description.parameters import ROBOT_PARAMETERS_DESCRIPTION, load_parameter_string
 
 GaitCommand = message('shark_interfaces/msg/GaitCommand')
 JointState = message('sensor_msgs/msg/JointState')
@@ -58,8 +58,8 @@ class GaitNode(PublishCounts, Node):
     def __init__(self) -> None:
         super().__init__('gait_node')
         self.declare_parameter('robot_parameters', '', ParameterDescriptor(
-            description='robot parameter file (gait limits, servo frame rates); empty for the packaged one'))
-        self._robot = load_parameters(str(self.get_parameter('robot_parameters').value) or None)
+            description=ROBOT_PARAMETERS_DESCRIPTION))
+        self._robot = load_parameter_string(str(self.get_parameter('robot_parameters').value))
         limits = self._robot.gait
         self._max_fin = self._robot.fin_servo.angle_limit
 

@@ -14,9 +14,12 @@ Fossen signs (added mass and damping derivatives are negative).
 
 from __future__ import annotations
 
+import argparse
+import copy
 import dataclasses
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar, cast, get_type_hints
@@ -376,11 +379,21 @@ def default_parameter_file() -> Path:
     return share_directory(PACKAGE, f'config/{DEFAULT_FILE}') / 'config' / DEFAULT_FILE
 
 
-def load_parameters(path: str | os.PathLike[str] | None = None) -> SharkParameters:
-    """Load, convert to SI and validate the parameter file.
+def _read_yaml(file: Path) -> object:
+    try:
+        with file.open(encoding='utf-8') as stream:
+            return yaml.safe_load(stream)
+    except yaml.YAMLError as err:
+        raise ParameterError(str(file), f'not valid YAML: {err}') from err
+
+
+def load_parameters(path: str | os.PathLike[str] | None = None,
+                    overlays: Sequence[str | os.PathLike[str]] = ()) -> SharkParameters:
+    """Load, convert to SI and validate the parameter file, with overlays merged over it.
 
     Args:
         path: YAML file; the package's ``config/shark.yaml`` when omitted.
+        overlays: Overlay files (:func:`merge_overlay`), merged in order over the base.
 
     Raises:
         ParameterError: a key is missing or unknown, a unit is wrong, a value is
@@ -388,12 +401,100 @@ def load_parameters(path: str | os.PathLike[str] | None = None) -> SharkParamete
 
     """
     file = Path(path) if path is not None else default_parameter_file()
-    try:
-        with file.open(encoding='utf-8') as stream:
-            data = yaml.safe_load(stream)
-    except yaml.YAMLError as err:
-        raise ParameterError(str(file), f'not valid YAML: {err}') from err
+    data = _read_yaml(file)
+    for overlay in overlays:
+        data = merge_overlay(data, _read_yaml(Path(overlay)), str(overlay))
     return parameters_from_dict(data)
+
+
+# An overlay's own section, not a parameter: who made it, from what, how well it fits.
+PROVENANCE = 'provenance'
+
+
+def is_overlay(data: object) -> bool:
+    """Whether a parsed YAML document is an overlay (it has a ``provenance`` section)."""
+    return isinstance(data, dict) and PROVENANCE in data
+
+
+def merge_overlay(base: object, overlay: object, origin: str = 'overlay') -> dict[str, Any]:
+    """``base`` (a parsed parameter file) with the entries of ``overlay`` put in their place.
+
+    An overlay is a parameter file holding only some entries, each a whole
+    ``{value, unit, source}`` entry, plus an optional ``provenance`` mapping that is
+    kept with the result for the record and never read as a parameter. Every entry
+    must name a key the base has, so a misspelt coefficient is an error rather than
+    a silent no-op. The result is validated only when built (:func:`parameters_from_dict`).
+
+    Raises:
+        ParameterError: the overlay is not a mapping, or names a key the base lacks
+            (the message names the dotted key and the overlay).
+
+    """
+    if not isinstance(base, dict):
+        raise ParameterError('<root>', 'expected a mapping')
+    if not isinstance(overlay, dict):
+        raise ParameterError(origin, 'an overlay must be a mapping of parameter groups')
+    merged: dict[str, Any] = copy.deepcopy(base)
+    merged.pop(PROVENANCE, None)
+
+    def put(target: dict[str, Any], node: dict[str, Any], prefix: str) -> None:
+        for name, child in node.items():
+            key = f'{prefix}.{name}' if prefix else str(name)
+            if name not in target:
+                raise ParameterError(key, f'unknown key in {origin}: the base parameter set has no such entry')
+            if isinstance(child, dict) and 'value' in child:
+                target[name] = copy.deepcopy(child)
+            elif isinstance(child, dict) and isinstance(target[name], dict) and 'value' not in target[name]:
+                put(target[name], child, key)
+            else:
+                raise ParameterError(key, f'in {origin}: expected a {{value, unit, source}} entry or a group')
+
+    put(merged, {k: v for k, v in overlay.items() if k != PROVENANCE}, '')
+    return merged
+
+
+def load_parameter_files(paths: Sequence[str | os.PathLike[str]]) -> SharkParameters:
+    """The parameter set of ``--robot-parameters BASE [OVERLAY...]``.
+
+    The first file is the base unless it is itself an overlay, in which case the
+    packaged (or ``SHARK_PARAMETERS``) base goes underneath; every later file is
+    merged over it in order. No file at all gives the packaged set.
+    """
+    if not paths:
+        return load_parameters()
+    first = Path(paths[0])
+    if is_overlay(_read_yaml(first)):
+        return load_parameters(None, [first, *paths[1:]])
+    return load_parameters(first, paths[1:])
+
+
+def add_robot_parameters_argument(parser: argparse.ArgumentParser) -> None:
+    """``--robot-parameters BASE [OVERLAY...]`` (alias ``--params``), read with :func:`load_parameter_files`."""
+    parser.add_argument('--robot-parameters', '--params', dest='params', type=Path, nargs='+', default=[],
+                        metavar='FILE', help='robot parameter file, then overlays merged over it in order (an '
+                        'overlay alone goes over the packaged set); default: the packaged set')
+
+
+# The nodes' ``robot_parameters`` string parameter, described once for all of them.
+ROBOT_PARAMETERS_DESCRIPTION = (
+    'robot parameter files separated by ":" (os.pathsep, as in ROS_PACKAGE_PATH): a base file, then overlays '
+    'merged over it in order (shark-identify writes them); an overlay alone goes over the packaged set; '
+    'empty: the packaged set')
+
+
+def load_parameter_string(text: str) -> SharkParameters:
+    """The parameter set a node's ``robot_parameters`` string names (:func:`split_parameter_paths`)."""
+    return load_parameter_files(split_parameter_paths(text))
+
+
+def split_parameter_paths(text: str) -> list[str]:
+    """The files of a node's ``robot_parameters`` string: paths separated by ``os.pathsep``.
+
+    ``':'`` on Linux, as in ``ROS_PACKAGE_PATH`` or ``AMENT_PREFIX_PATH``, so
+    ``robot_parameters:=base.yaml:overlay.yaml``; empty parts are skipped and an
+    empty string means the packaged set.
+    """
+    return [part for part in text.split(os.pathsep) if part.strip()]
 
 
 def sources(path: str | os.PathLike[str] | None = None) -> dict[str, str]:

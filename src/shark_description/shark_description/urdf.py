@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from shark_description.errors import DescriptionError
 from shark_description.joints import FIN_JOINTS, FIN_SIDES, TAIL_JOINTS, WEIGHT_JOINT
-from shark_description.parameters import SharkParameters, load_parameters
+from shark_description.parameters import SharkParameters, add_robot_parameters_argument, load_parameter_files
 from shark_description.share import share_directory
 
 FloatArray = NDArray[np.float64]
@@ -214,11 +214,11 @@ def default_urdf_file() -> Path:
 def main(argv: Sequence[str] | None = None) -> int:
     """shark-urdf: print the URDF, or write it with --out."""
     parser = argparse.ArgumentParser(prog='shark-urdf', description='Generate the shark URDF from its parameters.')
-    parser.add_argument('--params', type=Path, default=None, help='robot parameter file')
+    add_robot_parameters_argument(parser)
     parser.add_argument('--out', type=Path, default=None, help='write here instead of stdout')
     args = parser.parse_args(argv)
     try:
-        text = build_urdf(load_parameters(args.params))
+        text = build_urdf(load_parameter_files(args.params))
     except DescriptionError as err:
         print(f'shark-urdf: {err}', file=sys.stderr)
         return 2

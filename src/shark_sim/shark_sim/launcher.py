@@ -18,10 +18,12 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO
 
+from shark_description.errors import ParameterError
+from shark_description.parameters import add_robot_parameters_argument, load_parameter_files
 from shark_description.share import share_directory
 
 GRACE_S = 5.0
@@ -45,6 +47,17 @@ NODES = (
 MISSION = NodeProcess('mission_node', 'shark_sim.mission')
 RECORDER = 'recorder_node'
 RECORDER_HEAD_START_S = 2.0  # its start-up, imports included, before the graph appears
+
+
+# The nodes that read the robot's parameter set (their robot_parameters parameter).
+ROBOT_NODES = ('sim_node', 'gait_node', 'barycenter_node')
+
+
+def robot_parameters_rule(files: Sequence[Path]) -> tuple[str, ...]:
+    """``-p robot_parameters:=A:B`` for these files (absolute, joined by os.pathsep); () for none."""
+    if not files:
+        return ()
+    return ('-p', f'robot_parameters:={os.pathsep.join(str(Path(f).resolve()) for f in files)}')
 
 
 def default_params_file() -> Path:
@@ -124,12 +137,21 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='start the nodes in the reverse order (the recorder still first)')
     parser.add_argument('--record', metavar='BAG', nargs='?', const='', default=None,
                         help='record every topic into this bag folder (default bags/rosbag2_<date>-<time>)')
+    add_robot_parameters_argument(parser)
     args = parser.parse_args(argv)
     params_file = args.params_file or default_params_file()
     if not params_file.is_file():
         print(f'shark-launch: --params-file {params_file}: no such file', file=sys.stderr)
         return 2
+    try:
+        load_parameter_files(args.params)  # a bad file or overlay fails here, not in three nodes at once
+    except (ParameterError, OSError) as err:
+        print(f'shark-launch: --robot-parameters: {err}', file=sys.stderr)
+        return 2
+    robot = robot_parameters_rule(args.params)
     nodes = [*NODES, MISSION] if args.mission else list(NODES)
+    if robot:
+        nodes = [replace(n, extra=(*n.extra, *robot)) if n.name in ROBOT_NODES else n for n in nodes]
     if args.record is not None:
         nodes.append(NodeProcess(RECORDER, 'shark_bag.recorder', ('-p', f'output:={args.record}'), sim_time=False))
     graph = Graph(nodes, params_file, args.free_run, dict(os.environ), args.reverse_start)

@@ -23,7 +23,7 @@ import numpy as np
 import yaml
 
 from shark_description.errors import ParameterError
-from shark_description.parameters import SharkParameters, load_parameters
+from shark_description.parameters import SharkParameters, add_robot_parameters_argument, load_parameter_files
 from shark_description.share import share_directory
 from shark_sim import metrics
 from shark_sim.batch import Case, Trajectories, simulate
@@ -324,16 +324,16 @@ def default_experiment_file() -> Path:
 
 def add_input_arguments(parser: argparse.ArgumentParser) -> None:
     """The options every command reading the parameter and experiment files takes."""
-    parser.add_argument('--params', type=Path, default=None, help='robot parameter file')
+    add_robot_parameters_argument(parser)
     parser.add_argument('--experiments', type=Path, default=None, help='experiment file')
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
-def load_inputs(prog: str, params_file: Path | None,
+def load_inputs(prog: str, params_files: Sequence[Path],
                 experiments_file: Path | None) -> tuple[SharkParameters, Experiments] | None:
-    """Load the parameter and experiment files for a command; report errors and return None."""
+    """Load the parameter files (base, overlays) and the experiment file for a command; report errors, return None."""
     try:
-        params = load_parameters(params_file)
+        params = load_parameter_files(params_files)
         return params, load_experiments(experiments_file or default_experiment_file(), params)
     except (ParameterError, ExperimentError, OSError) as err:
         print(f'{prog}: {err}', file=sys.stderr)

@@ -29,7 +29,7 @@ from shark_backend import (
 )
 from shark_backend.counting import PublishCounts
 from shark_description.joints import FIN_JOINTS, TAIL_JOINTS
-from shark_description.parameters import SharkParameters, load_parameters
+from shark_description.parameters import ROBOT_PARAMETERS_DESCRIPTION, SharkParameters, load_parameter_string
 from shark_sim import servo
 from shark_sim.outputs import Clock
 from shark_sim.pacing import LockstepGate, Pacing
@@ -76,7 +76,7 @@ class SimNode(PublishCounts, Node):
         self.add_on_set_parameters_callback(self._refuse_runtime_changes)
 
         params_file = str(self.get_parameter('robot_parameters').value)
-        self._params: SharkParameters = load_parameters(params_file or None)
+        self._params: SharkParameters = load_parameter_string(params_file)
         dt = 1.0 / float(self.get_parameter('rate_hz').value)
         real_time = bool(self.get_parameter('real_time').value)
         self._pacing = Pacing(dt, real_time, wall_start=time.monotonic() + float(self.get_parameter(
@@ -152,7 +152,7 @@ class SimNode(PublishCounts, Node):
             0.01, 60.0, 'lockstep: wall seconds to wait for a frame\'s inputs before running on without them'))
         self.declare_parameter('joint_state_rate', 50.0, _range(1.0, 1000.0, 'joint_states, odom and tf rate, Hz'))
         self.declare_parameter('robot_parameters', '', ParameterDescriptor(
-            description='robot parameter file; empty for the packaged one'))
+            description=ROBOT_PARAMETERS_DESCRIPTION))
         self.declare_parameter('publish_setpoint_age', False, ParameterDescriptor(
             description='publish ~/setpoint_age: how old each tail setpoint is on arrival (a latency probe)'))
 
