@@ -213,3 +213,191 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
                 progress(k / n_samples)
     t = np.arange(n_samples + 1, dtype=np.float64) * sample_period
     return Trajectories(t=t, x=samples, cases=tuple(cases))
+
+
+@dataclass(frozen=True)
+class Drive:
+    """One recorded run to replay: its inputs over time, from its initial state.
+
+    The simulator node's order at each step is kept: outputs are sampled at time t,
+    then the inputs stamped t take effect, then the servos and the vehicle step.
+
+    Attributes:
+        initial_state: [eta, nu] (12,) at the first step, NED/FRD, SI.
+        initial_servos: Servo bank (servo.N_BANK, 5) at the first step.
+        initial_weight: Movable weight at the first step, m.
+        tail_steps: (K,) step at which each tail setpoint takes effect (non-decreasing).
+        tail_setpoints: (K, 6) joint positions (rad) then rates (rad/s).
+        fin_steps: (F,) step of each fin setpoint.
+        fin_setpoints: (F, 4) fin positions (port, starboard) then rates.
+        weight_steps: (W,) step of each barycenter state.
+        weights: (W,) weight positions, m.
+        steps: Steps to run.
+        dofs: Free degrees of freedom.
+
+    """
+
+    initial_state: FloatArray
+    initial_servos: FloatArray
+    initial_weight: float
+    tail_steps: NDArray[np.int64]
+    tail_setpoints: FloatArray
+    fin_steps: NDArray[np.int64]
+    fin_setpoints: FloatArray
+    weight_steps: NDArray[np.int64]
+    weights: FloatArray
+    steps: int
+    dofs: DofSet = DofSet.FULL
+
+
+@dataclass(frozen=True)
+class DrivenRuns:
+    """Samples of driven runs: states, body accelerations and specific force at a point.
+
+    Attributes:
+        t: Sample times from each run's start (S,), s.
+        x: States (N, S, 12), NaN after a run diverged.
+        nu_dot: Body accelerations (N, S, 6), m/s^2 and rad/s^2.
+        specific_force: (N, S, 3) at the accelerometer's point, FRD, m/s^2.
+
+    """
+
+    t: FloatArray
+    x: FloatArray
+    nu_dot: FloatArray
+    specific_force: FloatArray
+
+
+@njit(parallel=True, cache=True, nogil=True, error_model='numpy')
+def _advance_driven(states: np.ndarray, servos: np.ndarray, prm: np.ndarray, limits: np.ndarray, mask: np.ndarray,
+                    weight0: np.ndarray, tail_steps: np.ndarray, tail_values: np.ndarray, tail_count: np.ndarray,
+                    fin_steps: np.ndarray, fin_values: np.ndarray, fin_count: np.ndarray, weight_steps: np.ndarray,
+                    weight_values: np.ndarray, weight_count: np.ndarray, point: np.ndarray, dt: float,
+                    steps: np.ndarray, steps_per_sample: int, samples: np.ndarray, accelerations: np.ndarray,
+                    forces: np.ndarray) -> None:
+    """Replay each vehicle's inputs (padded tables, ``*_count`` rows valid) step by step, in place.
+
+    Before the steps ``k * steps_per_sample`` (and after the last step) the state, its
+    nu_dot and the specific force at body ``point`` go into sample k. A state that
+    diverges (not finite) stops that vehicle; its later samples stay NaN.
+    """
+    for i in prange(states.shape[0]):
+        x = states[i]
+        bank = servos[i]
+        lim = limits[i]
+        prm_i = prm[i]
+        x_w = weight0[i]
+        m_inv = dyn.masked_inverse(dyn.mass_matrix(prm_i, x_w), mask[i])
+        work = np.empty((dyn.RK4_ROWS, dyn.N_STATE))
+        rot = np.empty((3, 3))
+        trans = np.empty((3, 3))
+        kin = np.empty(dyn.N_KIN)
+        surfaces = np.empty(2)
+        rate = np.empty(dyn.N_STATE)
+        tau_c = np.empty(6)
+        force = np.empty(6)
+        term = np.empty(6)
+        for j in range(3):
+            kin[j] = bank[j, servo.S_ANGLE]
+            kin[3 + j] = bank[j, servo.S_RATE]
+            kin[6 + j] = bank[j, servo.S_ACCELERATION]
+        for j in range(2):
+            surfaces[j] = bank[3 + j, servo.S_ANGLE]
+        kt = 0
+        kf = 0
+        kw = 0
+        for step in range(steps[i] + 1):
+            if step % steps_per_sample == 0:
+                sample = step // steps_per_sample
+                dyn.tau_tail_into(prm_i, kin, tau_c)
+                dyn.x_dot_into(x, prm_i, tau_c, surfaces, x_w, m_inv, force, term, rot, trans, rate)
+                f = dyn.specific_force(x, rate[6:], point[0], point[1], point[2], prm_i[dyn.P_G])
+                for j in range(dyn.N_STATE):
+                    samples[i, sample, j] = x[j]
+                for j in range(6):
+                    accelerations[i, sample, j] = rate[6 + j]
+                for j in range(3):
+                    forces[i, sample, j] = f[j]
+            if step == steps[i] or not math.isfinite(x.sum()):
+                break
+            while kt < tail_count[i] and tail_steps[i, kt] <= step:
+                for j in range(3):
+                    bank[j, servo.S_TARGET] = tail_values[i, kt, j]
+                    bank[j, servo.S_TARGET_RATE] = tail_values[i, kt, 3 + j]
+                kt += 1
+            while kf < fin_count[i] and fin_steps[i, kf] <= step:
+                for j in range(2):
+                    bank[3 + j, servo.S_TARGET] = fin_values[i, kf, j]
+                    bank[3 + j, servo.S_TARGET_RATE] = fin_values[i, kf, 2 + j]
+                kf += 1
+            moved = False
+            while kw < weight_count[i] and weight_steps[i, kw] <= step:
+                moved = moved or weight_values[i, kw] != x_w
+                x_w = weight_values[i, kw]
+                kw += 1
+            if moved:
+                m_inv = dyn.masked_inverse(dyn.mass_matrix(prm_i, x_w), mask[i])
+            servo.servo_step_into(bank, lim, dt)
+            for j in range(3):
+                kin[j] = bank[j, servo.S_ANGLE]
+                kin[3 + j] = bank[j, servo.S_RATE]
+                kin[6 + j] = bank[j, servo.S_ACCELERATION]
+            for j in range(2):
+                surfaces[j] = bank[3 + j, servo.S_ANGLE]
+            dyn.rk4_step_into(x, prm_i, kin, surfaces, x_w, m_inv, dt, work, rot, trans, x)
+
+
+def _padded(tables: Sequence[NDArray[np.float64] | NDArray[np.int64]], width: int, dtype: type) -> np.ndarray:
+    """Stack tables of different lengths into one (N, max length, width) array (width 0: (N, max length))."""
+    longest = max(1, *(len(t) for t in tables))
+    out = np.zeros((len(tables), longest, width) if width else (len(tables), longest), dtype=dtype)
+    for i, table in enumerate(tables):
+        out[i, :len(table)] = table
+    return out
+
+
+def simulate_driven(prms: FloatArray, limits: FloatArray, drives: Sequence[Drive], dt: float,
+                    sample_period: float, point: FloatArray) -> DrivenRuns:
+    """Replay ``drives`` with one packed parameter vector and servo limits per drive.
+
+    Args:
+        prms: (N, N_PARAMS) packed parameters (:func:`shark_sim.model.vehicle.pack`), one row per drive.
+        limits: (N, servo.N_BANK, 3) servo limits (:func:`shark_sim.servo.bank_limits`).
+        drives: The N recorded runs.
+        dt: Integration step, s.
+        sample_period: Output interval, s (a whole number of steps).
+        point: Body point (3,) of the accelerometer, FRD, m.
+
+    Raises:
+        ValueError: no drives, mismatched rows, or a sample period that is not a whole number of steps.
+
+    """
+    n = len(drives)
+    if not n or prms.shape[0] != n or limits.shape[0] != n:
+        msg = f'drives: need one parameter row and one limit row per drive, got {n}, {prms.shape}, {limits.shape}'
+        raise ValueError(msg)
+    steps_per_sample = round(sample_period / dt)
+    if steps_per_sample < 1 or abs(steps_per_sample * dt - sample_period) > 1e-9:
+        msg = f'sample_period: must be a whole number of {dt} s steps, got {sample_period} s'
+        raise ValueError(msg)
+    steps = np.array([d.steps for d in drives], dtype=np.int64)
+    n_samples = int(steps.max()) // steps_per_sample + 1
+    states = np.stack([np.asarray(d.initial_state, dtype=np.float64) for d in drives])
+    servos = np.stack([np.asarray(d.initial_servos, dtype=np.float64) for d in drives])
+    samples = np.full((n, n_samples, dyn.N_STATE), np.nan)
+    accelerations = np.full((n, n_samples, 6), np.nan)
+    forces = np.full((n, n_samples, 3), np.nan)
+    _advance_driven(states, servos, np.ascontiguousarray(prms), np.ascontiguousarray(limits),
+                    np.stack([d.dofs.mask for d in drives]), np.array([d.initial_weight for d in drives]),
+                    _padded([d.tail_steps for d in drives], 0, np.int64),
+                    _padded([d.tail_setpoints for d in drives], 6, np.float64),
+                    np.array([len(d.tail_steps) for d in drives], dtype=np.int64),
+                    _padded([d.fin_steps for d in drives], 0, np.int64),
+                    _padded([d.fin_setpoints for d in drives], 4, np.float64),
+                    np.array([len(d.fin_steps) for d in drives], dtype=np.int64),
+                    _padded([d.weight_steps for d in drives], 0, np.int64),
+                    _padded([d.weights for d in drives], 0, np.float64),
+                    np.array([len(d.weight_steps) for d in drives], dtype=np.int64),
+                    np.asarray(point, dtype=np.float64), dt, steps, steps_per_sample, samples, accelerations, forces)
+    t = np.arange(n_samples, dtype=np.float64) * sample_period
+    return DrivenRuns(t=t, x=samples, nu_dot=accelerations, specific_force=forces)
