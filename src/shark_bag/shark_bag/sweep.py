@@ -8,6 +8,11 @@ shark-analyze's metrics and sets them beside the batch model's for the same case
 twice: with the graph's actuation (gait setpoints once per servo frame, followed by
 the servo model), which the graph must match, and with the paper's kinematic
 joints, whose difference from the first is the servos' own effect.
+
+``--batch`` skips the graph: the batch model alone (the graph's actuation) over the
+whole product of cases, which may be thousands, on Dask distributed: a local
+cluster of ``--workers`` processes by default, ``--scheduler ADDRESS`` for a running
+cluster, ``--in-process`` for no Dask at all; the metrics are the same in all three.
 """
 
 from __future__ import annotations
@@ -29,7 +34,8 @@ import yaml
 from shark_backend import Node, message, qos_profile_sensor_data, ros
 from shark_bag.analyze import analyze, plot_sweep
 from shark_control.commands import COMMAND_QOS
-from shark_description.parameters import SharkParameters, load_parameters
+from shark_description.errors import ParameterError
+from shark_description.parameters import SharkParameters, add_robot_parameters_argument, load_parameter_files
 from shark_sim.batch import Actuation, Case, simulate
 from shark_sim.launcher import NODES, Graph, NodeProcess
 from shark_sim.model.vehicle import DofSet
@@ -153,6 +159,31 @@ def percent(differences: dict[str, float]) -> str:
     return ', '.join(f'{k} {100 * v:+.2f} %' for k, v in differences.items() if math.isfinite(v))
 
 
+def batch_sweep(args: argparse.Namespace, params: SharkParameters, cases: list[tuple[float, float, float]]) -> int:
+    """``--batch``: the batch model's metrics of every case, on Dask (or in process), into sweep.json."""
+    args.out.mkdir(parents=True, exist_ok=True)
+    start = time.monotonic()
+    label = f'{len(cases)} cases'
+    if args.in_process:
+        metrics = batch_metrics(params, cases, args.duration, args.settle, Actuation.SERVO)
+        where = 'in process'
+    else:
+        from shark_sim import distributed  # noqa: PLC0415 - dask is slow to import; only here
+
+        with distributed.client(args.scheduler, args.workers) as dask:
+            metrics = distributed.sweep_metrics_on(dask, params, cases, args.duration, args.settle,
+                                                   Actuation.SERVO, args.chunk, label)
+            where = f'on Dask ({args.scheduler or f"local cluster of {args.workers} workers"})'
+    wall = time.monotonic() - start
+    rows = [{'frequency_hz': f, 'offset_deg': math.degrees(o), 'fin_angle_deg': math.degrees(a), 'batch': m}
+            for (f, o, a), m in zip(cases, metrics, strict=True)]
+    document = {'batch': {'cases': len(cases), 'duration_s': args.duration, 'settle_s': args.settle,
+                          'where': where, 'wall_time_s': wall}, 'cases': rows}
+    (args.out / 'sweep.json').write_text(json.dumps(document, indent=2), encoding='utf-8')
+    print(f'{len(cases)} batch cases {where} in {wall:.1f} s; wrote {args.out}/sweep.json')
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point."""
     parser = argparse.ArgumentParser(prog='shark-sweep', description=__doc__.splitlines()[0])
@@ -163,14 +194,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--settle', type=float, default=40.0,
                         help='sim seconds skipped before averaging: the pitch, and with it the dive, settles slowly')
     parser.add_argument('--out', type=Path, default=Path('out/sweep'))
+    parser.add_argument('--batch', action='store_true',
+                        help='batch model only (no graph, no bags), on Dask distributed unless --in-process')
+    parser.add_argument('--scheduler', metavar='ADDRESS', default=None,
+                        help='--batch: the Dask scheduler to use (default: a local cluster)')
+    parser.add_argument('--workers', type=int, default=2, help='--batch: processes of the local Dask cluster')
+    parser.add_argument('--chunk', type=int, default=100, help='--batch: cases per Dask task')
+    parser.add_argument('--in-process', action='store_true', help='--batch: in this process, without Dask')
+    add_robot_parameters_argument(parser)
     args = parser.parse_args(argv)
     shortest = 2.0 / min(args.frequencies)
     if not 0.0 <= args.settle <= args.duration - shortest:
         parser.error(f'--settle: must be from 0 to --duration minus two periods of the slowest beat '
                      f'({args.duration - shortest:g} s), got {args.settle:g} s')
-    params = load_parameters()
+    if min(args.frequencies) <= 0.0:
+        parser.error('--frequencies: every frequency must be above 0 Hz (the metrics average whole periods)')
+    try:
+        params = load_parameter_files(args.params)
+    except (ParameterError, OSError) as err:
+        print(f'shark-sweep: {err}', file=sys.stderr)
+        return 2
     cases = [(f, math.radians(o), math.radians(a))
              for f, o, a in itertools.product(args.frequencies, args.offsets, args.fins)]
+    if args.batch:
+        return batch_sweep(args, params, cases)
     args.out.mkdir(parents=True, exist_ok=True)
     bags_dir = args.out / 'bags'
     params_file = case_params(args.out / 'sweep_params.yaml')

@@ -350,7 +350,7 @@ def _advance_driven(states: np.ndarray, servos: np.ndarray, prm: np.ndarray, lim
 def _padded(tables: Sequence[NDArray[np.float64] | NDArray[np.int64]], width: int, dtype: type) -> np.ndarray:
     """Stack tables of different lengths into one (N, max length, width) array (width 0: (N, max length))."""
     longest = max(1, *(len(t) for t in tables))
-    out = np.zeros((len(tables), longest, width) if width else (len(tables), longest), dtype=dtype)
+    out: np.ndarray = np.zeros((len(tables), longest, width) if width else (len(tables), longest), dtype=dtype)
     for i, table in enumerate(tables):
         out[i, :len(table)] = table
     return out
