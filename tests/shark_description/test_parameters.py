@@ -146,3 +146,73 @@ def test_environment_override(tmp_path: Path, raw: dict[str, Any], monkeypatch: 
 def test_parameter_sets_are_frozen(params: SharkParameters) -> None:
     with pytest.raises(AttributeError):
         params.rigid_body.mass = 1.0  # type: ignore[misc]
+
+
+def _overlay(path: Path, body: dict[str, Any], provenance: bool = True) -> Path:
+    document = {'provenance': {'tool': 'test', 'bags': ['b1']}, **body} if provenance else body
+    path.write_text(yaml.safe_dump(document), encoding='utf-8')
+    return path
+
+
+def test_an_overlay_replaces_its_entries_and_keeps_the_rest(tmp_path: Path, params: SharkParameters) -> None:
+    from shark_description.parameters import load_parameter_files
+
+    overlay = _overlay(tmp_path / 'fit.yaml', {'damping': {'N_r': {'value': -12.5, 'unit': 'kg m^2/s',
+                                                                    'source': 'identified'}},
+                                               'tail': {'link_length': {'value': 15.0, 'unit': 'cm',
+                                                                        'source': 'identified'}}})
+    merged = load_parameter_files([default_parameter_file(), overlay])
+    assert merged.damping.N_r == -12.5
+    assert merged.tail.link_length == pytest.approx(0.15)  # converted to SI as any entry is
+    assert merged.damping.Y_v == params.damping.Y_v
+    assert merged.rigid_body == params.rigid_body
+    assert load_parameter_files([overlay]) == merged  # an overlay alone goes over the packaged set
+
+
+def test_later_overlays_win(tmp_path: Path) -> None:
+    from shark_description.parameters import load_parameter_files
+
+    entry = {'unit': 'kg m^2/s', 'source': 'identified'}
+    first = _overlay(tmp_path / 'a.yaml', {'damping': {'N_r': {'value': -12.0, **entry}}})
+    second = _overlay(tmp_path / 'b.yaml', {'damping': {'N_r': {'value': -9.0, **entry}}})
+    assert load_parameter_files([first, second]).damping.N_r == -9.0
+
+
+def test_an_unknown_key_in_an_overlay_is_named(tmp_path: Path) -> None:
+    from shark_description.parameters import load_parameter_files
+
+    overlay = _overlay(tmp_path / 'typo.yaml', {'damping': {'N_rrr': {'value': -1.0, 'unit': 'kg m^2/rad',
+                                                                       'source': 'identified'}}})
+    with pytest.raises(ParameterError, match=r'^damping\.N_rrr: unknown key in .*typo\.yaml') as info:
+        load_parameter_files([overlay])
+    assert info.value.key == 'damping.N_rrr'
+    bad_group = _overlay(tmp_path / 'group.yaml', {'dampening': {'N_r': {'value': -1.0}}})
+    with pytest.raises(ParameterError, match=r'^dampening: unknown key'):
+        load_parameter_files([bad_group])
+
+
+def test_the_merged_set_is_validated_as_the_base_is(tmp_path: Path) -> None:
+    from shark_description.parameters import load_parameter_files
+
+    positive = _overlay(tmp_path / 'sign.yaml', {'damping': {'N_r': {'value': 3.0, 'unit': 'kg m^2/s',
+                                                                      'source': 'identified'}}})
+    with pytest.raises(ParameterError, match=r'^damping\.N_r: value 3\.0 .* outside \[-100, 0\]'):
+        load_parameter_files([positive])
+    no_source = _overlay(tmp_path / 'nosource.yaml', {'damping': {'N_r': {'value': -3.0, 'unit': 'kg m^2/s'}}})
+    with pytest.raises(ParameterError, match=r"^damping\.N_r: missing 'source'"):
+        load_parameter_files([no_source])
+    # Across groups too: a drag fit that goes negative inside the fit's range.
+    drag = _overlay(tmp_path / 'drag.yaml', {'pectoral_fins': {'drag_quadratic': {
+        'value': -1.0, 'unit': '1/rad^2', 'source': 'identified'}}})
+    with pytest.raises(ParameterError, match=r'^pectoral_fins\.drag_quadratic: the drag fit'):
+        load_parameter_files([drag])
+
+
+def test_a_node_parameter_lists_its_files_by_os_pathsep(tmp_path: Path) -> None:
+    from shark_description.parameters import load_parameter_string, split_parameter_paths
+
+    assert split_parameter_paths('') == []
+    assert split_parameter_paths('/a/base.yaml:/b/fit.yaml:') == ['/a/base.yaml', '/b/fit.yaml']
+    overlay = _overlay(tmp_path / 'fit.yaml', {'damping': {'N_r': {'value': -11.0, 'unit': 'kg m^2/s',
+                                                                    'source': 'identified'}}})
+    assert load_parameter_string(f'{default_parameter_file()}:{overlay}').damping.N_r == -11.0

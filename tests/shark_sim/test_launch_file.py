@@ -103,3 +103,25 @@ def test_paced_run_records_on_wall_time(actions: list[Any]) -> None:
 @pytest.mark.parametrize('free_run', ['true', 'false'])
 def test_no_recorder_unless_asked(actions: list[Any], free_run: str) -> None:
     assert recorders(actions, free_run=free_run) == []
+
+
+def node_parameters(actions: list[Any], executable: str, **arguments: str) -> dict[str, Any]:
+    values = {'free_run': 'false', 'mission': 'false', 'namespace': '', 'record': 'false', 'excite': 'false',
+              'robot_parameters': '', **arguments}
+    (node,) = [a for a in actions if type(a) is Action and a.kwargs.get('executable') == executable]
+    out: dict[str, Any] = {}
+    for entry in node.kwargs['parameters']:
+        if isinstance(entry, dict):
+            out.update({k: v.value(values) if hasattr(v, 'value') else v for k, v in entry.items()})
+    return out
+
+
+def test_excite_runs_the_excitation_mission(actions: list[Any]) -> None:
+    assert node_parameters(actions, 'mission_node', excite='true')['excite'] == 'True'
+    assert node_parameters(actions, 'mission_node')['excite'] == 'False'
+
+
+@pytest.mark.parametrize('executable', ['sim_node', 'gait_node', 'barycenter_node'])
+def test_robot_parameters_reach_every_node_of_the_model(actions: list[Any], executable: str) -> None:
+    chosen = node_parameters(actions, executable, robot_parameters='/a/base.yaml:/b/overlay.yaml')
+    assert chosen['robot_parameters'] == '/a/base.yaml:/b/overlay.yaml'

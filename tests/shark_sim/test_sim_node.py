@@ -163,3 +163,22 @@ def test_lockstep_holds_at_0_for_the_graph_then_each_frame_until_its_inputs_come
         if controller is not None:
             controller.destroy_node()
         sim.destroy_node()
+
+
+def test_robot_parameters_take_an_overlay(ros_init: Callable[..., None], tmp_path: Any,
+                                          params: SharkParameters) -> None:
+    import yaml
+
+    from shark_description.parameters import default_parameter_file
+    from shark_sim.sim_node import SimNode
+
+    overlay = tmp_path / 'fit.yaml'
+    overlay.write_text(yaml.safe_dump({'provenance': {'tool': 'test'}, 'damping': {'N_r': {
+        'value': -12.0, 'unit': 'kg m^2/s', 'source': 'identified'}}}), encoding='utf-8')
+    ros_init('-p', 'real_time:=false', '-p', f'robot_parameters:={default_parameter_file()}:{overlay}')
+    node = SimNode()
+    try:
+        assert node._params.damping.N_r == -12.0
+        assert node._params.damping.Y_v == params.damping.Y_v
+    finally:
+        node.destroy_node()

@@ -1,11 +1,15 @@
 """The emulated shark on ROS 2 Jazzy: simulator, gait and barycenter nodes.
 
-    ros2 launch shark_sim shark.launch.py [free_run:=true] [mission:=true] [record:=true] [namespace:=shark]
+    ros2 launch shark_sim shark.launch.py [free_run:=true] [mission:=true] [excite:=true] [record:=true]
+        [namespace:=shark] [robot_parameters:=BASE.yaml:OVERLAY.yaml]
 
 The same parameter file as shark-launch (config/shark.yaml). free_run lets the
 simulator run as fast as it can, in lockstep with the gait node's setpoints, and
 publish /clock; the other nodes, and the recorder, then use sim time. mission runs
-the default mission and shuts the launch down when it ends.
+the default mission and shuts the launch down when it ends; excite runs the
+excitation mission for shark-identify instead (with mission:=true). robot_parameters
+is the nodes' robot parameter files, ':'-separated: a base, then overlays merged
+over it (empty: the packaged set).
 """
 
 from pathlib import Path
@@ -25,20 +29,27 @@ def generate_launch_description() -> LaunchDescription:
     free_run = LaunchConfiguration('free_run')
     namespace = LaunchConfiguration('namespace')
     sim_time = {'use_sim_time': PythonExpression(["'", free_run, "' == 'true'"])}
+    robot = {'robot_parameters': LaunchConfiguration('robot_parameters')}
+    excite = {'excite': PythonExpression(["'", LaunchConfiguration('excite'), "' == 'true'"])}
     record = ['ros2', 'bag', 'record', '-s', 'mcap', '-a']
     mission = Node(package='shark_sim', executable='mission_node', namespace=namespace,
-                   parameters=[sim_time], output='screen', condition=IfCondition(LaunchConfiguration('mission')))
+                   parameters=[sim_time, excite], output='screen',
+                   condition=IfCondition(LaunchConfiguration('mission')))
     return LaunchDescription([
         DeclareLaunchArgument('free_run', default_value='false', description='simulate as fast as possible'),
         DeclareLaunchArgument('mission', default_value='false', description='run the default mission'),
         DeclareLaunchArgument('namespace', default_value='', description='namespace of all nodes'),
+        DeclareLaunchArgument('excite', default_value='false',
+                              description='with mission:=true, the excitation mission for shark-identify'),
+        DeclareLaunchArgument('robot_parameters', default_value='',
+                              description="robot parameter files, ':'-separated: a base, then overlays"),
         Node(package='shark_sim', executable='sim_node', namespace=namespace, output='screen',
-             parameters=[params, {'real_time': PythonExpression(["'", free_run, "' != 'true'"]),
-                                  'lockstep': PythonExpression(["'", free_run, "' == 'true'"])}]),
+             parameters=[params, robot, {'real_time': PythonExpression(["'", free_run, "' != 'true'"]),
+                                         'lockstep': PythonExpression(["'", free_run, "' == 'true'"])}]),
         Node(package='shark_control', executable='gait_node', namespace=namespace, output='screen',
-             parameters=[params, sim_time]),
+             parameters=[params, sim_time, robot]),
         Node(package='shark_control', executable='barycenter_node', namespace=namespace, output='screen',
-             parameters=[params, sim_time]),
+             parameters=[params, sim_time, robot]),
         mission,
         DeclareLaunchArgument('record', default_value='false', description='record every topic with rosbag2'),
         # Receive times must follow the clock the graph runs on: in a free run that is /clock, which Jazzy's

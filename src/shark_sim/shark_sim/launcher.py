@@ -1,11 +1,13 @@
 """shark-launch: the node graph of launch/shark.launch.py, for machines without ROS.
 
 Starts sim_node, gait_node and barycenter_node (and the mission, with
-``--mission``) as separate processes with the same parameter file the Jazzy launch
-file passes, prefixes their output with their names, and shuts them all down on
-Ctrl-C (SIGINT to each, SIGKILL after a grace period), or when the mission or the
-time limit ends. ``--free-run`` lets the simulator run as fast as it can on sim
-time, the others following /clock.
+``--mission``, or the excitation mission for shark-identify, with ``--excite``) as
+separate processes with the same parameter file the Jazzy launch file passes,
+prefixes their output with their names, and shuts them all down on Ctrl-C (SIGINT
+to each, SIGKILL after a grace period), or when the mission or the time limit
+ends. ``--free-run`` lets the simulator run as fast as it can on sim time, the
+others following /clock. ``--robot-parameters BASE OVERLAY...`` gives the nodes
+that read the robot's parameter set their ``robot_parameters``.
 """
 
 from __future__ import annotations
@@ -132,6 +134,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--params-file', type=Path, default=None, help='node parameter file')
     parser.add_argument('--free-run', action='store_true', help='simulate as fast as possible on sim time')
     parser.add_argument('--mission', action='store_true', help='run the default mission, then stop')
+    parser.add_argument('--excite', action='store_true',
+                        help='run the excitation mission for shark-identify (frequency steps, offset doublets, fin '
+                        'and weight steps), then stop; record it with --record')
     parser.add_argument('--timeout', type=float, default=0.0, help='stop after this many wall seconds (0: never)')
     parser.add_argument('--reverse-start', action='store_true',
                         help='start the nodes in the reverse order (the recorder still first)')
@@ -149,7 +154,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f'shark-launch: --robot-parameters: {err}', file=sys.stderr)
         return 2
     robot = robot_parameters_rule(args.params)
-    nodes = [*NODES, MISSION] if args.mission else list(NODES)
+    mission = replace(MISSION, extra=('-p', 'excite:=true')) if args.excite else MISSION
+    nodes = [*NODES, mission] if args.mission or args.excite else list(NODES)
     if robot:
         nodes = [replace(n, extra=(*n.extra, *robot)) if n.name in ROBOT_NODES else n for n in nodes]
     if args.record is not None:
@@ -159,7 +165,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         while True:
             ended = graph.poll()
-            if args.mission and MISSION.name in ended:
+            if (args.mission or args.excite) and MISSION.name in ended:
                 break
             if any(name != MISSION.name for name in ended):
                 print(f'shark-launch: {", ".join(ended)} exited early', file=sys.stderr)

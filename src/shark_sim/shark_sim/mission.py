@@ -1,5 +1,9 @@
 """mission_node: the default mission (cruise, turn, dive, surface) and its summary.
 
+With ``excite:=true`` it runs the excitation mission instead
+(:data:`shark_sim.excitation.EXCITATION`: frequency steps, offset doublets, fin and
+weight steps), whose recording ``shark-identify`` fits the model's coefficients to.
+
 Commands the gait and the barycenter weight phase by phase on ROS time, watches
 ground-truth odometry and the depth meter, prints a summary of each phase, then
 ends (the launcher then stops the graph). Commands go out only once both command
@@ -38,6 +42,7 @@ from shark_backend import (
     run_node,
 )
 from shark_control.commands import COMMAND_QOS
+from shark_sim.excitation import EXCITATION
 
 GaitCommand = message('shark_interfaces/msg/GaitCommand')
 BarycenterCommand = message('shark_interfaces/msg/BarycenterCommand')
@@ -79,9 +84,13 @@ class MissionNode(Node):
         self.declare_parameter('duration_scale', 1.0, ParameterDescriptor(
             description='multiplies every phase duration (a short run of the same mission for tests)',
             floating_point_range=[FloatingPointRange(from_value=0.01, to_value=100.0, step=0.0)]))
+        self.declare_parameter('excite', False, ParameterDescriptor(
+            description='run the excitation mission (frequency steps, offset doublets, fin and weight steps) '
+            'for shark-identify instead of the default one'))
         scale = float(self.get_parameter('duration_scale').value)
+        legs = EXCITATION if self.get_parameter('excite').value else DEFAULT_MISSION
         self._phases = [Phase(p.name, p.duration * scale, p.frequency, p.offset_deg, p.fin_deg, p.weight)
-                        for p in DEFAULT_MISSION]
+                        for p in legs]
         self._gait = self.create_publisher(GaitCommand, 'gait/command', COMMAND_QOS)
         self._weight = self.create_publisher(BarycenterCommand, 'barycenter/command', COMMAND_QOS)
         self.create_subscription(Odometry, 'odom', self._on_odom, 10)
