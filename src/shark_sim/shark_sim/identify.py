@@ -74,7 +74,7 @@ Simulator = Callable[[FloatArray, FloatArray, Sequence[Drive], float, float, Flo
 ODOM_SIGMA = {'u': 0.01, 'v': 0.01, 'w': 0.01, 'p': math.radians(0.2), 'q': math.radians(0.2),
               'r': math.radians(0.2), 'phi': math.radians(0.2), 'theta': math.radians(0.2),
               'psi': math.radians(0.2), 'z': 0.01}
-SAMPLE_PERIOD = 0.01  # s: the model's outputs are taken at this interval and interpolated to each stamp
+MAX_SAMPLE_STEPS = 10  # the replay samples its outputs every few steps at most, at every step where stamps need it
 RELATIVE_STEP = 1e-4  # finite-difference step of the Jacobian, relative to each coefficient
 Z95 = 1.959964  # two-sided 95 % quantile of the normal distribution
 _STATE = {'z': 2, 'phi': 3, 'theta': 4, 'psi': 5, 'u': 6, 'v': 7, 'w': 8, 'p': 9, 'q': 10, 'r': 11}
@@ -363,6 +363,19 @@ class Problem:
     evaluations: int = 0
 
     @property
+    def sample_period(self) -> float:
+        """The replay's output interval, s: the most steps that still put a sample on every stamp.
+
+        A free-running simulator publishes on the 1 ms grid but not always on the same
+        phase of it (the first odometry at 1 ms, the rest on 20 ms, ...), so the
+        interval is the largest common divisor, in steps, of every stamp's offset from
+        the start, at most :data:`MAX_SAMPLE_STEPS` steps.
+        """
+        offsets = [np.round(c.t / self.dt).astype(np.int64) for r in self.recordings for c in r.channels]
+        steps = int(np.gcd.reduce(np.concatenate([[MAX_SAMPLE_STEPS], *offsets])))
+        return max(steps, 1) * self.dt
+
+    @property
     def imu_point(self) -> FloatArray:
         return np.array([self.base.imu.x, 0.0, self.base.imu.z])
 
@@ -393,7 +406,7 @@ class Problem:
         drives = [self.drive(theta, j) for theta in thetas for j in range(len(self.recordings))]
         prms = np.stack([pack(p) for p in sets for _ in self.recordings])
         limits = np.stack([servo.bank_limits(p) for p in sets for _ in self.recordings])
-        runs = self.simulate(prms, limits, drives, self.dt, SAMPLE_PERIOD, self.imu_point)
+        runs = self.simulate(prms, limits, drives, self.dt, self.sample_period, self.imu_point)
         self.evaluations += len(thetas)
         out = []
         for i, params in enumerate(sets):
@@ -482,39 +495,37 @@ CORRELATION_TIME = 5.0  # s: residuals closer than this in time are taken as cor
 
 def covariance(problem: Problem, residual: FloatArray, jac: FloatArray,
                correlation_time: float = CORRELATION_TIME) -> FloatArray:
-    """Covariance of the scaled estimates: Newey-West's sandwich, never below the stated noise's.
+    """Covariance of the scaled estimates: Newey-West's sandwich, with the stated noise as its floor.
 
     Sensor errors are not white (a bias that random-walks, quantization, attitude
     fusion) and a model never fits a real robot exactly, so neighbouring residuals
     correlate and (J^T J)^-1 alone is overconfident. The sandwich A^-1 B A^-1, with
     A = J^T J and B the Bartlett-weighted autocovariance of each channel's scores
     J_t r_t up to ``correlation_time``, takes that in (Newey and West, Econometrica
-    55, 1987). Each standard deviation is raised, where it is lower, to that of
-    (J^T J)^-1 alone: the stated measurement noise bounds what the data can tell, even
-    where the fit is exact (noise-free ground truth).
+    55, 1987). Where the residuals are smaller than the stated noise (reduced
+    chi-square c < 1; noise-free ground truth gives c of about 0), the missing
+    (1 - c) A is added to B: the stated noise bounds what the data can tell, and an
+    exact fit then gets the white-noise covariance A^-1 rather than one built from
+    rounding errors.
     """
     a_inv = np.linalg.pinv(jac.T @ jac)
-    p = jac.shape[1]
+    n, p = jac.shape
     b = np.zeros((p, p))
     k = 0
     for rec in problem.recordings:
         for c in rec.channels:
-            n = len(c.t)
-            scores = jac[k:k + n] * residual[k:k + n, None]
-            k += n
-            period = float(np.median(np.diff(c.t))) if n > 1 else 1.0
-            lags = min(n - 1, round(correlation_time / period))
+            count = len(c.t)
+            scores = jac[k:k + count] * residual[k:k + count, None]
+            k += count
+            period = float(np.median(np.diff(c.t))) if count > 1 else 1.0
+            lags = min(count - 1, round(correlation_time / period))
             b += scores.T @ scores
             for lag in range(1, lags + 1):
                 gamma = scores[:-lag].T @ scores[lag:]
                 b += (1.0 - lag / (lags + 1)) * (gamma + gamma.T)
-    sandwich = a_inv @ b @ a_inv
-    floor = np.sqrt(np.maximum(np.diag(a_inv), 0.0))
-    spread = np.sqrt(np.maximum(np.diag(sandwich), 0.0))
-    if not np.all(spread > 0.0):
-        return np.asarray(a_inv, dtype=np.float64)
-    raise_to = np.maximum(1.0, floor / spread)
-    out: FloatArray = sandwich * np.outer(raise_to, raise_to)
+    chi2 = float(residual @ residual) / max(n - p, 1)
+    b += max(0.0, 1.0 - chi2) * (jac.T @ jac)
+    out: FloatArray = a_inv @ b @ a_inv
     return out
 
 
@@ -620,7 +631,7 @@ def plot(problem: Problem, result: Fit, path: Path) -> None:
     drives = [problem.drive(theta, j) for theta in thetas for j in range(len(problem.recordings))]
     runs = problem.simulate(np.stack([pack(p) for p in sets for _ in problem.recordings]),
                             np.stack([servo.bank_limits(p) for p in sets for _ in problem.recordings]), drives,
-                            problem.dt, SAMPLE_PERIOD, problem.imu_point)
+                            problem.dt, problem.sample_period, problem.imu_point)
     rows = max(len(r.channels) for r in problem.recordings)
     cols = len(problem.recordings)
     fig, axes = plt.subplots(rows, cols, figsize=(6 * cols, 1.6 * rows), sharex='col', squeeze=False)

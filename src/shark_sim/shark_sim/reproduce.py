@@ -296,15 +296,26 @@ def finite_or_none(node: object) -> object:
     return node
 
 
-def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = False) -> dict[str, Any]:
-    """Simulate, compute the metrics and write every artefact into ``out_dir``."""
+def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = False,
+        dask: Any = None) -> dict[str, Any]:
+    """Simulate, compute the metrics and write every artefact into ``out_dir``.
+
+    ``dask`` (a dask.distributed Client) runs the batch on its cluster instead of in
+    this process: the same trajectories, chunks of cases on the workers.
+    """
     from shark_sim import figures  # noqa: PLC0415 - matplotlib is slow to import; only here
 
     out_dir.mkdir(parents=True, exist_ok=True)
     cases = build_cases(exp)
     progress = None if quiet else ProgressBar(f'simulating {len(cases)} cases')
     start = time.monotonic()
-    traj = simulate(params, cases, exp.duration, exp.dt, exp.sample_period, progress)
+    if dask is None:
+        traj = simulate(params, cases, exp.duration, exp.dt, exp.sample_period, progress)
+    else:
+        from shark_sim import distributed  # noqa: PLC0415 - dask is slow to import; only when asked for
+
+        traj = distributed.simulate_on(dask, params, cases, exp.duration, exp.dt, exp.sample_period,
+                                       label=None if quiet else f'simulating {len(cases)} cases on Dask')
     sim_seconds = time.monotonic() - start
     result = compute_metrics(traj, exp, params)
     result['run'] = {'cases': len(cases), 'duration_s': exp.duration, 'dt_s': exp.dt,
@@ -346,13 +357,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--out', type=Path, default=Path('out/reproduction'),
                         help='output folder (default: %(default)s)')
     add_input_arguments(parser)
+    parser.add_argument('--dask', action='store_true',
+                        help='run the batch on a local Dask cluster (opt-in: its start-up costs seconds)')
+    parser.add_argument('--scheduler', metavar='ADDRESS', default=None,
+                        help='run the batch on the Dask cluster of this scheduler (implies --dask)')
+    parser.add_argument('--workers', type=int, default=2, help='workers of the local Dask cluster')
     args = parser.parse_args(argv)
     inputs = load_inputs(parser.prog, args.params, args.experiments)
     if inputs is None:
         return 2
     params, exp = inputs
     start = time.monotonic()
-    result = run(args.out, params, exp, args.quiet)
+    if args.dask or args.scheduler:
+        from shark_sim import distributed  # noqa: PLC0415 - dask is slow to import; only when asked for
+
+        with distributed.client(args.scheduler, args.workers) as dask:
+            result = run(args.out, params, exp, args.quiet, dask)
+    else:
+        result = run(args.out, params, exp, args.quiet)
     cruise = max(result['surge'], key=lambda r: r['frequency_hz'])
     print(f'{result["run"]["cases"]} cases, {result["run"]["case_steps"]:.3g} case-steps in '
           f'{time.monotonic() - start:.1f} s; cruise {cruise["steady_speed_m_s"]:.3f} m/s at '
