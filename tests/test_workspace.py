@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / 'src'
 PYTHON_PACKAGES = ('shark_description', 'shark_sim', 'shark_control', 'shark_backend', 'shark_bag',
                    'shark_types')
-EXECUTABLES = {'shark_description': ['urdf'], 'shark_sim': ['reproduce', 'calibrate', 'launch'],
+EXECUTABLES = {'shark_description': ['urdf'], 'shark_sim': ['reproduce', 'calibrate', 'launch', 'identify'],
                'shark_bag': ['repair']}
 NODES = {'shark_sim': ['sim_node', 'mission_node'], 'shark_control': ['gait_node', 'barycenter_node'],
          'shark_bag': ['recorder_node']}
@@ -58,15 +58,18 @@ IMPORT_KEYS = {
     'rosbags': 'python3-rosbags-pip',  # pip: no Debian or Ubuntu package
     'mcap': 'mcap-ros2-support',  # pip: rosdistro has no key for mcap alone; this one's package requires it
     'rclpy': 'rclpy', 'rcl_interfaces': 'rcl_interfaces', 'ament_index_python': 'ament_index_python',
-    'launch': 'launch', 'launch_ros': 'launch_ros',
+    'launch': 'launch', 'launch_ros': 'launch_ros', 'scipy': 'python3-scipy',
 }
 # Imported, but deliberately without a key: pip's cyclonedds serves the DDS backend only, where ROS is
 # absent; beside rclpy (and rmw_cyclonedds' own libddsc) it must never be installed or loaded.
 UNDECLARED = {'cyclonedds'}
+# Imported, and without a key to declare: rosdistro's rosdep/python.yaml (8468e88c) has none for dask or
+# distributed; pyproject installs dask[distributed] from PyPI, shark_sim's package.xml says so.
+UNDECLARED |= {'dask'}
 # Every non-workspace key the manifests use, and where rosdep resolves it.
 ROSDEP_KEYS = {
     **dict.fromkeys(('python3-numpy', 'python3-yaml', 'python3-matplotlib', 'python3-pytest', 'python3-numba',
-                     'python3-rosbags-pip', 'mcap-ros2-support'), 'rosdep/python.yaml'),
+                     'python3-rosbags-pip', 'mcap-ros2-support', 'python3-scipy'), 'rosdep/python.yaml'),
     **dict.fromkeys(('rclpy', 'rcl_interfaces', 'builtin_interfaces', 'rosgraph_msgs', 'std_msgs', 'sensor_msgs',
                      'nav_msgs', 'geometry_msgs', 'tf2_msgs', 'robot_state_publisher', 'launch', 'launch_ros',
                      'ament_index_python', 'ros2bag', 'rosbag2_storage_mcap', 'ament_cmake',

@@ -45,3 +45,5 @@ def test_trajectories_on_the_cluster_equal_one_batch(dask: distributed.Client, p
     there = distributed.simulate_on(dask, params, cases, 2.0, chunk=2)
     assert there.cases == here.cases
     np.testing.assert_array_equal(there.x, here.x)
+    # Again with the same (scattered) parameter set: the first call's copy must not be released under it.
+    np.testing.assert_array_equal(distributed.simulate_on(dask, params, cases[:3], 2.0, chunk=1).x, here.x[:3])

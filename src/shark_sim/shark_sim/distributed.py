@@ -64,7 +64,8 @@ def map_in_order(dask: Client, function: Callable[..., R], parts: Sequence[Any],
     ``shared`` arguments go to the workers once (scattered), not once per part;
     ``weights`` (cases per part) drive the progress bar, drawn when ``label`` is given.
     """
-    scattered = [dask.scatter(value, broadcast=True) for value in shared]
+    # Unhashed: a second call with the same value must not share (and race the release of) the first one's key.
+    scattered = [dask.scatter(value, broadcast=True, hash=False) for value in shared]
     futures = dask.map(function, parts, *[[s] * len(parts) for s in scattered], pure=False)
     index = {future.key: i for i, future in enumerate(futures)}
     sizes = list(weights) if weights is not None else [1] * len(parts)
