@@ -38,7 +38,6 @@ from shark_types import ros2_msgdef, type_hash
 
 FloatArray = NDArray[np.float64]
 _NS = 1_000_000_000
-BARYCENTER_RATE = 100.0  # Hz, the barycenter node's update_rate in config/shark.yaml
 ODOM_RATE = 50.0  # Hz, the simulator's joint_state_rate in config/shark.yaml
 
 
@@ -72,33 +71,42 @@ def _ticks(rate: float, duration: float) -> FloatArray:
 
 
 def gait_setpoints(params: SharkParameters, commands: Sequence[Command], duration: float
-                   ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The gait node's setpoints: times (K,), tail (K, 6) positions and rates, fins (K, 4)."""
+                   ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The gait node's setpoints: tail times (K,) and positions and rates (K, 6), fin times (F,) and (F, 4).
+
+    The tail's at the joint servos' frame rate, the fins' at the fin servos', as the
+    gait node's two timers send them.
+    """
     rate = params.joint_servo.update_rate
     law = gait.law_vector(params.gait, params.joint_servo)
     state = np.zeros(gait.N_GAIT_STATE)
     command = np.zeros(gait.N_GAIT_COMMAND)
-    fin = 0.0
     times = _ticks(rate, duration)
     tail = np.empty((len(times), 6))
-    fins = np.zeros((len(times), 4))
     kin = np.empty(gait.N_KIN)
     k = 0
     for i, t in enumerate(times):
         while k < len(commands) and commands[k].t <= t + 1e-9:
             c = commands[k]
             command = np.array([c.frequency, c.offset, 1.0 if c.enable else 0.0])
-            fin = c.fin
             k += 1
         gait.gait_update_into(state, command, law, 1.0 / rate, kin)
         tail[i] = kin[:6]
+    fin_times = _ticks(params.fin_servo.update_rate, duration)
+    fins = np.zeros((len(fin_times), 4))
+    fin, k = 0.0, 0
+    for i, t in enumerate(fin_times):
+        while k < len(commands) and commands[k].t <= t + 1e-9:
+            fin = commands[k].fin
+            k += 1
         fins[i, :2] = fin
-    return times, tail, fins
+    return times, tail, fin_times, fins
 
 
-def barycenter_states(params: SharkParameters, commands: Sequence[Command], duration: float,
-                      rate: float = BARYCENTER_RATE) -> tuple[FloatArray, FloatArray]:
+def barycenter_states(params: SharkParameters, commands: Sequence[Command], duration: float
+                      ) -> tuple[FloatArray, FloatArray]:
     """The barycenter node's weight positions (homing first) at its ticks: times (W,), positions (W,), m."""
+    rate = params.barycenter.update_rate
     config = stepper.StepperConfig.from_parameters(params.barycenter)
     state = stepper.power_up(config)
     after_homing: float | None = None
@@ -123,13 +131,13 @@ def barycenter_states(params: SharkParameters, commands: Sequence[Command], dura
 def drive(params: SharkParameters, commands: Sequence[Command], duration: float, dt: float,
           initial_depth: float) -> Drive:
     """The commanded run from rest, level at ``initial_depth`` m, as the batch's driven replay takes it."""
-    t_tail, tail, fins = gait_setpoints(params, commands, duration)
+    t_tail, tail, t_fins, fins = gait_setpoints(params, commands, duration)
     t_weight, weights = barycenter_states(params, commands, duration)
     state = np.zeros(12)
     state[2] = initial_depth
-    steps = np.round(t_tail / dt).astype(np.int64)
     return Drive(initial_state=state, initial_servos=servo.at_rest(servo.N_BANK), initial_weight=0.0,
-                 tail_steps=steps, tail_setpoints=tail, fin_steps=steps, fin_setpoints=fins,
+                 tail_steps=np.round(t_tail / dt).astype(np.int64), tail_setpoints=tail,
+                 fin_steps=np.round(t_fins / dt).astype(np.int64), fin_setpoints=fins,
                  weight_steps=np.round(t_weight / dt).astype(np.int64), weights=weights,
                  steps=round(duration / dt), dofs=DofSet.FULL)
 
@@ -177,14 +185,14 @@ def write_bag(folder: Path, params: SharkParameters, legs: Sequence[Leg], *, see
                 params.altimeter.latency)
     tail_template, tail_values = _joint_state(TAIL_JOINTS)
     fin_template, fin_values = _joint_state(FIN_JOINTS)
-    for step, setpoint, fin in zip(run.tail_steps, run.tail_setpoints, run.fin_setpoints, strict=True):
-        stamp = step * dt
-        tail_template.stamp(round(stamp * _NS))
+    for step, setpoint in zip(run.tail_steps, run.tail_setpoints, strict=True):
+        tail_template.stamp(round(step * dt * _NS))
         tail_values(setpoint)  # type: ignore[operator]
-        add('/tail/setpoint', stamp, tail_template.payload())
-        fin_template.stamp(round(stamp * _NS))
+        add('/tail/setpoint', step * dt, tail_template.payload())
+    for step, fin in zip(run.fin_steps, run.fin_setpoints, strict=True):
+        fin_template.stamp(round(step * dt * _NS))
         fin_values(fin)  # type: ignore[operator]
-        add('/fins/setpoint', stamp, fin_template.payload())
+        add('/fins/setpoint', step * dt, fin_template.payload())
     weight = Template('shark_interfaces/msg/BarycenterState', {'homed': True})
     weight_value = weight.writer(['position'])
     for step, position in zip(run.weight_steps, run.weights, strict=True):
