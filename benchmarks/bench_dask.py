@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import math
 import statistics
 import subprocess
 import sys
@@ -37,13 +38,11 @@ DT = 1e-3
 
 
 def _cases(count: int) -> list[tuple[float, float, float]]:
-    side = round(count ** (1 / 3))
-    grid = list(itertools.product(np.linspace(0.6, 1.2, side), np.radians(np.linspace(-12.0, 12.0, side)),
-                                  np.radians(np.linspace(-20.0, 20.0, side))))
-    rng = np.random.default_rng(1)
-    extra = [(float(rng.uniform(0.6, 1.2)), float(rng.uniform(-0.2, 0.2)), float(rng.uniform(-0.3, 0.3)))
-             for _ in range(count - len(grid))]
-    return [(float(f), float(o), float(a)) for f, o, a in grid] + extra
+    """``count`` (frequency, offset, fin) cases: the first ``count`` of a cubic grid over the gait's range."""
+    side = math.ceil(count ** (1 / 3) - 1e-9)
+    grid = itertools.product(np.linspace(0.6, 1.2, side), np.radians(np.linspace(-12.0, 12.0, side)),
+                             np.radians(np.linspace(-20.0, 20.0, side)))
+    return [(float(f), float(o), float(a)) for f, o, a in itertools.islice(grid, count)]
 
 
 def _reproduce(*extra: str) -> float:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -47,3 +48,42 @@ def test_trajectories_on_the_cluster_equal_one_batch(dask: distributed.Client, p
     np.testing.assert_array_equal(there.x, here.x)
     # Again with the same (scattered) parameter set: the first call's copy must not be released under it.
     np.testing.assert_array_equal(distributed.simulate_on(dask, params, cases[:3], 2.0, chunk=1).x, here.x[:3])
+
+
+def test_the_identifications_replays_on_the_cluster_equal_one_batch(dask: distributed.Client,
+                                                                    params: SharkParameters) -> None:
+    from shark_sim import emulate, excitation, servo
+    from shark_sim.batch import simulate_driven
+    from shark_sim.model import dynamics as dyn
+    from shark_sim.model.vehicle import pack
+
+    legs = (excitation.Leg('go', 1.0, 1.2), excitation.Leg('turn', 1.0, 1.0, offset_deg=10.0))
+    drives = [emulate.drive(params, emulate.schedule(legs, start), 2.5, 1e-3, 10.0) for start in (0.1, 0.3, 0.5)]
+    prms = np.stack([pack(params)] * 3)
+    prms[1, dyn.P_NR] *= 1.3  # another yaw damping in the middle row
+    limits = np.stack([servo.bank_limits(params)] * 3)
+    point = np.array([params.imu.x, 0.0, params.imu.z])
+    here = simulate_driven(prms, limits, drives, 1e-3, 0.01, point)
+    there = distributed.driven_simulator(dask)(prms, limits, drives, 1e-3, 0.01, point)
+    np.testing.assert_array_equal(there.x, here.x)
+    np.testing.assert_array_equal(there.specific_force, here.specific_force)
+    assert not np.array_equal(here.x[0], here.x[1])
+
+
+def test_shark_sweep_batch_on_a_scheduler_equals_in_process(dask: distributed.Client, tmp_path: Path) -> None:
+    import json
+
+    from shark_bag import sweep
+
+    grid = ['--frequencies', '0.8', '1.2', '--offsets', '0', '6', '--fins', '0', '15', '--duration', '3',
+            '--settle', '0.5', '--batch']
+    assert sweep.main([*grid, '--in-process', '--out', str(tmp_path / 'here')]) == 0
+    assert sweep.main([*grid, '--scheduler', dask.scheduler.address, '--chunk', '3',
+                       '--out', str(tmp_path / 'there')]) == 0
+    here = json.loads((tmp_path / 'here' / 'sweep.json').read_text(encoding='utf-8'))
+    there = json.loads((tmp_path / 'there' / 'sweep.json').read_text(encoding='utf-8'))
+    assert len(here['cases']) == 8
+    assert there['cases'] == here['cases']
+    assert there['batch']['where'].startswith('on Dask (tcp://')
+    turning = [c for c in here['cases'] if c['offset_deg'] == 6.0]
+    assert all(c['batch']['yaw_rate_deg_s'] > 0.5 for c in turning)  # a positive offset turns to port

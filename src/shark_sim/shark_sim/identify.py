@@ -420,7 +420,7 @@ class Problem:
     @staticmethod
     def _residual(channel: Channel, model: FloatArray) -> FloatArray:
         diff = model - channel.values
-        if channel.name in _ANGLES or channel.name == 'psi':
+        if channel.name in _ANGLES:
             diff = (diff + math.pi) % (2 * math.pi) - math.pi
         normalized = diff / channel.sigma - bias_fit(channel, diff / channel.sigma)
         # A replay that diverged has NaN samples: a large finite residual steers the solver away.
