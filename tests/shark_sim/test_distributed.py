@@ -16,6 +16,7 @@ from shark_sim.batch import Actuation, Case, simulate
 from shark_sim.model.vehicle import DofSet
 
 pytestmark = pytest.mark.slow
+DT = 2e-3
 
 
 @pytest.fixture(scope='module')
@@ -25,15 +26,16 @@ def dask() -> distributed.Client:
 
 
 def test_ten_thousand_cases_give_the_in_process_metrics(dask: distributed.Client, params: SharkParameters) -> None:
-    # 25 frequencies x 20 offsets x 20 fin angles; one-second runs (one whole beat) keep it quick.
+    # 25 frequencies x 20 offsets x 20 fin angles; one-second runs (one whole beat) at 2 ms steps (ten a
+    # servo frame) keep it quick.
     cases = list(itertools.product(np.linspace(1.0, 1.2, 25), np.radians(np.linspace(-12.0, 12.0, 20)),
                                    np.radians(np.linspace(-20.0, 20.0, 20))))
     assert len(cases) == 10_000
     duration, settle = 1.0, 0.0
-    on_dask = distributed.sweep_metrics_on(dask, params, cases, duration, settle, Actuation.SERVO, chunk=500)
+    on_dask = distributed.sweep_metrics_on(dask, params, cases, duration, settle, Actuation.SERVO, chunk=500, dt=DT)
     # In process in chunks too (a case's run never depends on the others in its batch), for the memory.
     in_process = [row for part in distributed.chunks(cases, 1000)
-                  for row in batch_metrics(params, part, duration, settle, Actuation.SERVO)]
+                  for row in batch_metrics(params, part, duration, settle, Actuation.SERVO, DT)]
     assert on_dask == in_process  # bit for bit, in the cases' order
     speeds = np.array([row['mean_speed_m_s'] for row in in_process])
     assert np.all(np.isfinite(speeds))

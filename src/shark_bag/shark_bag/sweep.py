@@ -128,14 +128,15 @@ def run_case(bag: Path, params_file: Path, frequency: float, offset: float, fin:
 
 
 def batch_metrics(params: SharkParameters, cases: list[tuple[float, float, float]], duration: float,
-                  settle: float, actuation: Actuation) -> list[dict[str, float]]:
+                  settle: float, actuation: Actuation, dt: float = 1e-3) -> list[dict[str, float]]:
     """The batch model's metrics for the same cases and averaging window.
 
     Sampled at the rate of the sweep's ground truth, so the means take in the same
-    phases of the servo frame.
+    phases of the servo frame; ``dt`` is the integration step (s), the simulator's 1 ms by default.
     """
     batch = simulate(params, [Case(f'{i}', f, o, a, DofSet.FULL, initial_depth=INITIAL_DEPTH, actuation=actuation)
-                              for i, (f, o, a) in enumerate(cases)], duration, sample_period=1.0 / GROUND_TRUTH_RATE)
+                              for i, (f, o, a) in enumerate(cases)], duration, dt=dt,
+                     sample_period=1.0 / GROUND_TRUTH_RATE)
     out = []
     for i, (f, _, _) in enumerate(cases):
         t, x = batch.t, batch.x[i]

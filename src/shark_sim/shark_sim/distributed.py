@@ -98,22 +98,22 @@ def simulate_on(dask: Client, params: SharkParameters, cases: Sequence[Case], du
 
 
 def _metrics_chunk(cases: list[tuple[float, float, float]], params: SharkParameters, duration: float,
-                   settle: float, actuation: Actuation) -> list[dict[str, float]]:
+                   settle: float, actuation: Actuation, dt: float) -> list[dict[str, float]]:
     from shark_bag.sweep import batch_metrics  # noqa: PLC0415 - the sweep's metrics, on the worker
 
     _one_thread()
-    return batch_metrics(params, cases, duration, settle, actuation)
+    return batch_metrics(params, cases, duration, settle, actuation, dt)
 
 
 def sweep_metrics_on(dask: Client, params: SharkParameters, cases: Sequence[tuple[float, float, float]],
                      duration: float, settle: float, actuation: Actuation, chunk: int = 100,
-                     label: str | None = None) -> list[dict[str, float]]:
+                     label: str | None = None, dt: float = 1e-3) -> list[dict[str, float]]:
     """shark-sweep's batch metrics of every (frequency, offset, fin) case, computed where each chunk ran.
 
     Only the metrics come back: a chunk's trajectories stay on its worker.
     """
     parts = chunks(cases, chunk)
-    results = map_in_order(dask, _metrics_chunk, parts, params, duration, settle, actuation,
+    results = map_in_order(dask, _metrics_chunk, parts, params, duration, settle, actuation, dt,
                            weights=[len(p) for p in parts], label=label)
     return [row for part in results for row in part]
 
