@@ -1,11 +1,13 @@
 """shark-launch: the node graph of launch/shark.launch.py, for machines without ROS.
 
 Starts sim_node, gait_node and barycenter_node (and the mission, with
-``--mission``) as separate processes with the same parameter file the Jazzy launch
-file passes, prefixes their output with their names, and shuts them all down on
-Ctrl-C (SIGINT to each, SIGKILL after a grace period), or when the mission or the
-time limit ends. ``--free-run`` lets the simulator run as fast as it can on sim
-time, the others following /clock.
+``--mission``, or the excitation mission for shark-identify, with ``--excite``) as
+separate processes with the same parameter file the Jazzy launch file passes,
+prefixes their output with their names, and shuts them all down on Ctrl-C (SIGINT
+to each, SIGKILL after a grace period), or when the mission or the time limit
+ends. ``--free-run`` lets the simulator run as fast as it can on sim time, the
+others following /clock. ``--robot-parameters BASE OVERLAY...`` gives the nodes
+that read the robot's parameter set their ``robot_parameters``.
 """
 
 from __future__ import annotations
@@ -18,10 +20,12 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO
 
+from shark_description.errors import ParameterError
+from shark_description.parameters import add_robot_parameters_argument, load_parameter_files
 from shark_description.share import share_directory
 
 GRACE_S = 5.0
@@ -45,6 +49,17 @@ NODES = (
 MISSION = NodeProcess('mission_node', 'shark_sim.mission')
 RECORDER = 'recorder_node'
 RECORDER_HEAD_START_S = 2.0  # its start-up, imports included, before the graph appears
+
+
+# The nodes that read the robot's parameter set (their robot_parameters parameter).
+ROBOT_NODES = ('sim_node', 'gait_node', 'barycenter_node')
+
+
+def robot_parameters_rule(files: Sequence[Path]) -> tuple[str, ...]:
+    """``-p robot_parameters:=A:B`` for these files (absolute, joined by os.pathsep); () for none."""
+    if not files:
+        return ()
+    return ('-p', f'robot_parameters:={os.pathsep.join(str(Path(f).resolve()) for f in files)}')
 
 
 def default_params_file() -> Path:
@@ -119,17 +134,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--params-file', type=Path, default=None, help='node parameter file')
     parser.add_argument('--free-run', action='store_true', help='simulate as fast as possible on sim time')
     parser.add_argument('--mission', action='store_true', help='run the default mission, then stop')
+    parser.add_argument('--excite', action='store_true',
+                        help='run the excitation mission for shark-identify (frequency steps, offset doublets, fin '
+                        'and weight steps), then stop; record it with --record')
     parser.add_argument('--timeout', type=float, default=0.0, help='stop after this many wall seconds (0: never)')
     parser.add_argument('--reverse-start', action='store_true',
                         help='start the nodes in the reverse order (the recorder still first)')
     parser.add_argument('--record', metavar='BAG', nargs='?', const='', default=None,
                         help='record every topic into this bag folder (default bags/rosbag2_<date>-<time>)')
+    add_robot_parameters_argument(parser)
     args = parser.parse_args(argv)
     params_file = args.params_file or default_params_file()
     if not params_file.is_file():
         print(f'shark-launch: --params-file {params_file}: no such file', file=sys.stderr)
         return 2
-    nodes = [*NODES, MISSION] if args.mission else list(NODES)
+    try:
+        load_parameter_files(args.params)  # a bad file or overlay fails here, not in three nodes at once
+    except (ParameterError, OSError) as err:
+        print(f'shark-launch: --robot-parameters: {err}', file=sys.stderr)
+        return 2
+    robot = robot_parameters_rule(args.params)
+    mission = replace(MISSION, extra=('-p', 'excite:=true')) if args.excite else MISSION
+    nodes = [*NODES, mission] if args.mission or args.excite else list(NODES)
+    if robot:
+        nodes = [replace(n, extra=(*n.extra, *robot)) if n.name in ROBOT_NODES else n for n in nodes]
     if args.record is not None:
         nodes.append(NodeProcess(RECORDER, 'shark_bag.recorder', ('-p', f'output:={args.record}'), sim_time=False))
     graph = Graph(nodes, params_file, args.free_run, dict(os.environ), args.reverse_start)
@@ -137,7 +165,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         while True:
             ended = graph.poll()
-            if args.mission and MISSION.name in ended:
+            if (args.mission or args.excite) and MISSION.name in ended:
                 break
             if any(name != MISSION.name for name in ended):
                 print(f'shark-launch: {", ".join(ended)} exited early', file=sys.stderr)
