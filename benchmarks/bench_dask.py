@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shark_bag.sweep import batch_metrics
+from shark_bag.sweep import batch_metrics, sweep_metrics_on
 from shark_description.parameters import load_parameters
 from shark_sim import distributed
 from shark_sim.batch import Actuation
@@ -82,10 +82,10 @@ def main() -> int:
         with distributed.client(workers=args.workers) as dask:
             startups.append(time.monotonic() - start)
             # A first small map loads the kernels from the cache on every worker, outside the timing.
-            distributed.sweep_metrics_on(dask, params, cases[:2 * args.workers], args.duration, settle,
+            sweep_metrics_on(dask, params, cases[:2 * args.workers], args.duration, settle,
                                          Actuation.SERVO, chunk=1)
             start = time.monotonic()
-            on_dask = distributed.sweep_metrics_on(dask, params, cases, args.duration, settle, Actuation.SERVO,
+            on_dask = sweep_metrics_on(dask, params, cases, args.duration, settle, Actuation.SERVO,
                                                    chunk=500)
             dask_times.append(time.monotonic() - start)
         if on_dask != reference:

@@ -20,8 +20,8 @@ ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / 'src'
 PYTHON_PACKAGES = ('shark_description', 'shark_sim', 'shark_control', 'shark_backend', 'shark_bag',
                    'shark_types')
-EXECUTABLES = {'shark_description': ['urdf'], 'shark_sim': ['reproduce', 'calibrate', 'launch', 'identify'],
-               'shark_bag': ['repair']}
+EXECUTABLES = {'shark_description': ['urdf'], 'shark_sim': ['reproduce', 'calibrate', 'launch'],
+               'shark_bag': ['repair', 'identify']}
 NODES = {'shark_sim': ['sim_node', 'mission_node'], 'shark_control': ['gait_node', 'barycenter_node'],
          'shark_bag': ['recorder_node']}
 

@@ -3,7 +3,7 @@
 <package format="3">
   <name>shark_bag</name>
   <version>0.1.0</version>
-  <description>Runs of the emulated shark as rosbag2 MCAP bags: a recorder node for machines without ROS, and repair of bags left by a killed recorder.</description>
+  <description>Runs of the emulated shark as rosbag2 MCAP bags: a recorder node for machines without ROS, repair of bags left by a killed recorder, analysis, replay, sweeps through the graph, and system identification from bags.</description>
   <maintainer email="dev@shark.example">Shark digital twin team</maintainer>
   <license>Apache-2.0</license>
 
@@ -15,6 +15,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- shark-identify: least squares -->
+  <exec_depend>python3-scipy</exec_depend>
   <!-- No apt packages: rosdistro's pip keys (rosdep/python.yaml). mcap has no key of its own;
        mcap-ros2-support's pip package requires it, and the tests read bags with both. -->
   <exec_depend>python3-rosbags-pip</exec_depend>

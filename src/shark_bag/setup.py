@@ -23,6 +23,7 @@ setup(
             'analyze = shark_bag.analyze:main',
             'play = shark_bag.play:main',
             'sweep = shark_bag.sweep:main',
+            'identify = shark_bag.identify:main',
         ],
     },
 )

@@ -23,9 +23,6 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <!-- shark-identify reads bags with shark_bag's columns, as shark_bag's tools drive shark_sim's batch:
-       a run-time cycle, which colcon orders without complaint (neither builds anything of the other). -->
-  <exec_depend>shark_bag</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- dask[distributed] (batches on a cluster): rosdistro's rosdep/python.yaml has no key for dask or
        distributed (checked at 8468e88c, 2026-08-22); pyproject.toml installs it from PyPI. -->

@@ -27,7 +27,6 @@ setup(
             'sim_node = shark_sim.sim_node:main',
             'mission_node = shark_sim.mission:main',
             'launch = shark_sim.launcher:main',
-            'identify = shark_sim.identify:main',
         ],
     },
 )

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shark_bag.sweep import batch_metrics
+from shark_bag.sweep import batch_metrics, sweep_metrics_on
 from shark_description.parameters import SharkParameters
 from shark_sim import distributed
 from shark_sim.batch import Actuation, Case, simulate
@@ -32,7 +32,7 @@ def test_ten_thousand_cases_give_the_in_process_metrics(dask: distributed.Client
                                    np.radians(np.linspace(-20.0, 20.0, 20))))
     assert len(cases) == 10_000
     duration, settle = 1.0, 0.0
-    on_dask = distributed.sweep_metrics_on(dask, params, cases, duration, settle, Actuation.SERVO, chunk=500, dt=DT)
+    on_dask = sweep_metrics_on(dask, params, cases, duration, settle, Actuation.SERVO, chunk=500, dt=DT)
     # In process in chunks too (a case's run never depends on the others in its batch), for the memory.
     in_process = [row for part in distributed.chunks(cases, 1000)
                   for row in batch_metrics(params, part, duration, settle, Actuation.SERVO, DT)]
@@ -54,7 +54,8 @@ def test_trajectories_on_the_cluster_equal_one_batch(dask: distributed.Client, p
 
 def test_the_identifications_replays_on_the_cluster_equal_one_batch(dask: distributed.Client,
                                                                     params: SharkParameters) -> None:
-    from shark_sim import emulate, excitation, servo
+    from shark_bag import emulate
+    from shark_sim import excitation, servo
     from shark_sim.batch import simulate_driven
     from shark_sim.model import dynamics as dyn
     from shark_sim.model.vehicle import pack

@@ -149,6 +149,21 @@ def batch_metrics(params: SharkParameters, cases: list[tuple[float, float, float
     return out
 
 
+def _metrics_of(cases: list[tuple[float, float, float]], params: SharkParameters, duration: float,
+                settle: float, actuation: Actuation, dt: float) -> list[dict[str, float]]:
+    return batch_metrics(params, cases, duration, settle, actuation, dt)
+
+
+def sweep_metrics_on(dask: Any, params: SharkParameters, cases: Sequence[tuple[float, float, float]],
+                     duration: float, settle: float, actuation: Actuation, chunk: int = 100,
+                     label: str | None = None, dt: float = 1e-3) -> list[dict[str, float]]:
+    """:func:`batch_metrics` of every case on the Dask client ``dask``, chunk by chunk on its workers."""
+    from shark_sim import distributed  # noqa: PLC0415 - dask is slow to import; only here
+
+    return distributed.rows_on(dask, _metrics_of, cases, params, duration, settle, actuation, dt, chunk=chunk,
+                               label=label)
+
+
 def relative(value: dict[str, float], reference: dict[str, float]) -> dict[str, float]:
     """(value - reference) / |reference| per metric; NaN where the reference is about zero (``ZERO``)."""
     return {k: (value[k] - reference[k]) / abs(reference[k]) if abs(reference[k]) > ZERO[k] else math.nan
@@ -172,8 +187,8 @@ def batch_sweep(args: argparse.Namespace, params: SharkParameters, cases: list[t
         from shark_sim import distributed  # noqa: PLC0415 - dask is slow to import; only here
 
         with distributed.client(args.scheduler, args.workers) as dask:
-            metrics = distributed.sweep_metrics_on(dask, params, cases, args.duration, args.settle,
-                                                   Actuation.SERVO, args.chunk, label)
+            metrics = sweep_metrics_on(dask, params, cases, args.duration, args.settle, Actuation.SERVO,
+                                       args.chunk, label)
             where = f'on Dask ({args.scheduler or f"local cluster of {args.workers} workers"})'
     wall = time.monotonic() - start
     rows = [{'frequency_hz': f, 'offset_deg': math.degrees(o), 'fin_angle_deg': math.degrees(a), 'batch': m}

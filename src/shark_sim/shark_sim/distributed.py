@@ -24,7 +24,7 @@ from dask.distributed import Client, LocalCluster, as_completed
 from numpy.typing import NDArray
 
 from shark_description.parameters import SharkParameters
-from shark_sim.batch import Actuation, Case, Drive, DrivenRuns, Trajectories, simulate, simulate_driven
+from shark_sim.batch import Case, Drive, DrivenRuns, Trajectories, simulate, simulate_driven
 from shark_sim.progress import ProgressBar
 
 FloatArray = NDArray[np.float64]
@@ -97,24 +97,19 @@ def simulate_on(dask: Client, params: SharkParameters, cases: Sequence[Case], du
     return Trajectories(t=results[0].t, x=np.concatenate([r.x for r in results]), cases=tuple(cases))
 
 
-def _metrics_chunk(cases: list[tuple[float, float, float]], params: SharkParameters, duration: float,
-                   settle: float, actuation: Actuation, dt: float) -> list[dict[str, float]]:
-    from shark_bag.sweep import batch_metrics  # noqa: PLC0415 - the sweep's metrics, on the worker
-
+def _rows_of_chunk(function: Callable[..., list[R]], cases: list[T], *args: Any) -> list[R]:
     _one_thread()
-    return batch_metrics(params, cases, duration, settle, actuation, dt)
+    return function(cases, *args)
 
 
-def sweep_metrics_on(dask: Client, params: SharkParameters, cases: Sequence[tuple[float, float, float]],
-                     duration: float, settle: float, actuation: Actuation, chunk: int = 100,
-                     label: str | None = None, dt: float = 1e-3) -> list[dict[str, float]]:
-    """shark-sweep's batch metrics of every (frequency, offset, fin) case, computed where each chunk ran.
-
-    Only the metrics come back: a chunk's trajectories stay on its worker.
-    """
+def rows_on(dask: Client, function: Callable[..., list[R]], cases: Sequence[T], *args: Any, chunk: int = 100,
+            label: str | None = None) -> list[R]:
+    """``function(chunk, *args)`` (one row per case of the chunk) for every chunk of ``cases``, computed where
+    each chunk ran, the rows in the cases' order: only the rows come back, a chunk's trajectories stay on its
+    worker. ``function`` must be importable on the workers (a module's top-level function)."""
     parts = chunks(cases, chunk)
-    results = map_in_order(dask, _metrics_chunk, parts, params, duration, settle, actuation, dt,
-                           weights=[len(p) for p in parts], label=label)
+    results = map_in_order(dask, _rows_of_chunk, parts, function, *args, weights=[len(p) for p in parts],
+                           label=label)
     return [row for part in results for row in part]
 
 

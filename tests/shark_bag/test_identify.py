@@ -1,6 +1,6 @@
 """shark-identify: recovery of perturbed coefficients from emulator bags, identifiability, the overlay round trip.
 
-The bags come from shark_sim.emulate (the batch's driven replay of the excitation
+The bags come from shark_bag.emulate (the batch's driven replay of the excitation
 mission with the sensor models' noise, written as the graph records it), so the
 truth is known: five coefficients off by 20 to 30 %.
 """
@@ -15,9 +15,10 @@ import numpy as np
 import pytest
 import yaml
 
+from shark_bag import emulate, identify
 from shark_bag.analyze import analyze
 from shark_description.parameters import SharkParameters, load_parameter_files
-from shark_sim import emulate, excitation, identify
+from shark_sim import excitation
 
 pytestmark = pytest.mark.slow
 
