@@ -38,3 +38,12 @@ def test_held_items_leave_in_release_order_ties_in_the_order_held() -> None:
     assert schedule.released(0.010) == ['imu', 'mag']
     assert schedule.released(1.0) == ['pressure']
     assert schedule.released(2.0) == []
+
+
+def test_a_long_run_stays_on_the_grid() -> None:
+    # Due times are whole periods from 0, not sums of periods: a sum of 0.02 s drifts off the 1 ms grid
+    # by a step within a minute.
+    schedule: OutputSchedule[str, str] = OutputSchedule(DT)
+    schedule.add('odom', 0.02)
+    due = [step for step in range(200_001) if schedule.due(step * DT)]
+    assert due == list(range(0, 200_001, 20))

@@ -16,6 +16,7 @@ class StepByStep(Simulation):
     """The simulator's loop before chunks: one servo step, one vehicle step, then the due outputs, every step."""
 
     def advance(self, steps: int) -> None:
+        self._publish_due(self._vehicle.state)
         for _ in range(steps):
             self._servos = servo.servo_step(self._servos, self._servo_limits, self._dt)
             tail = self._servos[servo.TAIL]
@@ -25,10 +26,7 @@ class StepByStep(Simulation):
             self.diverged = divergence(x)
             if self.diverged is not None:
                 return
-            for output in self._schedule.due(self.sim_time):
-                self._sample(output, x)
-            for topic, payload in self._schedule.released(self.sim_time):
-                self._emit(topic, payload)
+            self._publish_due(x)
 
 
 def _setpoint(count: int, t: float, amplitude: float) -> tuple[np.ndarray, np.ndarray]:
@@ -60,3 +58,18 @@ def test_chunks_publish_the_same_bytes_as_single_steps(params: SharkParameters) 
     assert len(chunked) == len(reference)
     for i, (want, got) in enumerate(zip(reference, chunked, strict=True)):
         assert got == want, f'message {i} ({want[0]} at step {want[1]}) differs'
+
+
+def test_ground_truth_starts_at_t_0_and_stays_on_its_grid(params: SharkParameters) -> None:
+    from shark_types import typestore
+
+    store = typestore()
+    stamps: list[int] = []
+    sim = Simulation(params, SimulationConfig(joint_state_rate=50.0), lambda topic, payload: stamps.append(
+        store.deserialize_cdr(payload, 'nav_msgs/msg/Odometry').header.stamp.nanosec) if topic is Topic.ODOMETRY
+        else None)
+    for _ in range(60):
+        sim.advance(1000)
+    assert stamps[0] == 0, 'the state at t = 0 is published'
+    assert len(stamps) == 60 * 50 + 1
+    assert all(stamp % 20_000_000 == 0 for stamp in stamps), 'every stamp on the 20 ms grid'

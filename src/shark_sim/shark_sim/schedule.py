@@ -24,8 +24,8 @@ Item = TypeVar('Item')
 class _Output(Generic[Key]):
     key: Key
     period: float  # s
-    due: float  # s
-    due_step: int  # the first step count whose time reaches ``due``
+    count: int  # outputs made; the next is due at count * period, so rounding never accumulates
+    due_step: int  # the first step count whose time reaches the due time
 
 
 class OutputSchedule(Generic[Key, Item]):
@@ -44,7 +44,7 @@ class OutputSchedule(Generic[Key, Item]):
 
     def add(self, key: Key, period: float) -> None:
         """An output every ``period`` s from t = 0, in the order added among those due at one step."""
-        self._outputs.append(_Output(key, period, 0.0, 0))
+        self._outputs.append(_Output(key, period, 0, 0))
 
     def step_reaching(self, steps: int, time: float) -> int:
         """The first step count after ``steps`` at which sim time reaches ``time`` (s)."""
@@ -66,9 +66,9 @@ class OutputSchedule(Generic[Key, Item]):
         """The outputs due at sim time ``time`` (s), each then scheduled one period on."""
         keys = []
         for output in self._outputs:
-            if time + EPS >= output.due:
-                output.due += output.period
-                output.due_step = self.step_reaching(0, output.due)
+            if time + EPS >= output.count * output.period:
+                output.count += 1
+                output.due_step = self.step_reaching(0, output.count * output.period)
                 keys.append(output.key)
         return keys
 

@@ -162,6 +162,8 @@ class Simulation:
         outputs and releases then happen at the same steps, in the same order. Stops at
         the first step whose state diverges and sets :attr:`diverged`; no output after it.
         """
+        if self.diverged is None:
+            self._publish_due(self._vehicle.state)  # the outputs of t = 0 on the first call; none after
         end = self._steps + steps
         while self._steps < end and self.diverged is None:
             chunk = min(end, self._schedule.next_event(self._steps)) - self._steps
@@ -170,10 +172,14 @@ class Simulation:
             if diverging(x):  # compiled; the reason is worked out only when there is one
                 self.diverged = divergence(x)
                 return
-            for output in self._schedule.due(self.sim_time):
-                self._sample(output, x)
-            for topic, payload in self._schedule.released(self.sim_time):
-                self._emit(topic, payload)
+            self._publish_due(x)
+
+    def _publish_due(self, x: FloatArray) -> None:
+        """Sample the outputs due now from state ``x``, then send the samples whose latency is over."""
+        for output in self._schedule.due(self.sim_time):
+            self._sample(output, x)
+        for topic, payload in self._schedule.released(self.sim_time):
+            self._emit(topic, payload)
 
     def _step_chunk(self, steps: int) -> int:
         """``steps`` steps of servos and vehicle, in one compiled call; the steps taken (fewer on divergence)."""
