@@ -67,11 +67,20 @@ def test_divergence_stops_stepping_and_publishing(sim: Any, params: SharkParamet
     count: list[Any] = []
     sim._topic_publishers[Topic.ODOMETRY].publish = count.append
     sim._tick()
-    steps = sim._simulation.steps
     sim._tick()
     assert (sim._simulation.diverged or '').endswith('m/s beyond 10 m/s')
-    assert sim._simulation.steps == steps == 1
+    assert sim._simulation.steps == 0, 'a start beyond the physical is not stepped'
     assert not count
+    state[6] = 0.0
+    state[4], state[10] = MAX_PITCH - 0.01, 2.0  # pitching up past the limit within a few steps
+    sim._simulation = Simulation(params, SimulationConfig(), sim._emit, state=state)
+    sim._tick()
+    assert (sim._simulation.diverged or '').startswith('pitch')
+    assert 0 < sim._simulation.steps < 10
+    assert len(count) == 1, 'the state at t = 0 went out, nothing from the step that diverged'
+    steps = sim._simulation.steps
+    sim._tick()
+    assert (sim._simulation.steps, len(count)) == (steps, 1), 'nothing after the divergence'
 
 
 def test_start_up_parameters_are_refused_at_run_time(sim: Any) -> None:

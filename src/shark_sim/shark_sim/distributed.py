@@ -97,7 +97,7 @@ def simulate_on(dask: Client, params: SharkParameters, cases: Sequence[Case], du
     return Trajectories(t=results[0].t, x=np.concatenate([r.x for r in results]), cases=tuple(cases))
 
 
-def _rows_of_chunk(function: Callable[..., list[R]], cases: list[T], *args: Any) -> list[R]:
+def _rows_of_chunk(cases: list[T], function: Callable[..., list[R]], *args: Any) -> list[R]:
     _one_thread()
     return function(cases, *args)
 

@@ -163,7 +163,11 @@ class Simulation:
         the first step whose state diverges and sets :attr:`diverged`; no output after it.
         """
         if self.diverged is None:
-            self._publish_due(self._vehicle.state)  # the outputs of t = 0 on the first call; none after
+            x = self._vehicle.state
+            if diverging(x):  # a start that is already beyond the physical publishes nothing
+                self.diverged = divergence(x)
+                return
+            self._publish_due(x)  # the outputs of t = 0 on the first call; none after
         end = self._steps + steps
         while self._steps < end and self.diverged is None:
             chunk = min(end, self._schedule.next_event(self._steps)) - self._steps
