@@ -24,7 +24,6 @@ from numpy.typing import NDArray
 
 from shark_bag.bag import create_bag, qos_dict
 from shark_control import gait, stepper
-from shark_control.commands import COMMAND_QOS
 from shark_description.joints import FIN_JOINTS, TAIL_JOINTS
 from shark_description.parameters import SharkParameters
 from shark_sim import servo
@@ -218,7 +217,9 @@ def write_bag(folder: Path, params: SharkParameters, legs: Sequence[Leg], *, see
     records = {}
     for topic, typename in types.items():
         reliable = topic not in ('/imu/data', '/depth/pressure', '/altimeter/range')
-        qos = [qos_dict(True, True, COMMAND_QOS.depth)] if topic == '/gait/command' else (
+        # The commands' QoS as shark_control.commands has it (reliable, transient local, ten deep); importing
+        # it would load a DDS backend into this offline tool.
+        qos = [qos_dict(True, True, 10)] if topic == '/gait/command' else (
             [qos_dict(True, False, 10)] if reliable else sensor_qos)
         records[topic] = writer.add_topic(topic, typename, ros2_msgdef(typename), type_hash(typename), qos)
     for log_ns, topic, data, stamp_ns in sorted(messages, key=lambda m: (m[0], m[1])):
