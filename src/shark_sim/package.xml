@@ -22,8 +22,6 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- dask[distributed] (batches on a cluster): rosdistro's rosdep/python.yaml has no key for dask or
        distributed (checked at 8468e88c, 2026-08-22); pyproject.toml installs it from PyPI. -->
   <!-- launch/shark.launch.py: its actions, the share directory, and `ros2 bag record -s mcap` -->
