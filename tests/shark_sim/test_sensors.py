@@ -134,13 +134,37 @@ def test_servo_lags_and_slews(params: SharkParameters) -> None:
 
 
 def test_servo_tracks_a_moving_setpoint_without_lag(params: SharkParameters) -> None:
-    # With the setpoint's rate fed forward, a ramp is followed exactly once caught up.
+    # With the setpoint's rate fed forward, a ramp sent once a frame is followed exactly once caught up.
     lim = servo.limits(params.joint_servo, 1)
-    bank = servo.with_setpoint(servo.at_rest(1), slice(0, 1), np.array([0.0]), np.array([0.5]))
-    for _ in range(300):
+    frame = round(1.0 / (params.joint_servo.update_rate * 1e-3))
+    bank = servo.at_rest(1)
+    for k in range(300):
+        if k % frame == 0:
+            bank = servo.with_setpoint(bank, slice(0, 1), np.array([0.5 * k * 1e-3]), np.array([0.5]))
         bank = servo.servo_step(bank, lim, 1e-3)
     assert bank[0, servo.S_ANGLE] == pytest.approx(0.5 * 0.3, rel=1e-6)
     assert bank[0, servo.S_RATE] == pytest.approx(0.5)
+
+
+def test_servo_holds_where_the_last_frame_took_it_when_setpoints_stop(params: SharkParameters) -> None:
+    # The run-away: a stroke's last setpoint (position, rate) and then nothing. The target moves
+    # on for one frame only, so the joint settles there and stays, far inside its end stop.
+    joint = params.joint_servo
+    lim = servo.limits(joint, 1)
+    frame_s = 1.0 / joint.update_rate
+    position, rate = 0.2, 3.0  # rad, rad/s: joint 3 mid-stroke at 1.2 Hz (29 deg x 2 pi x 1.2 Hz is 3.7 rad/s)
+    bank = servo.with_setpoint(servo.at_rest(1), slice(0, 1), np.array([position]), np.array([rate]))
+    bank[0, servo.S_ANGLE] = position  # caught up
+    angles = []
+    for _ in range(2000):
+        bank = servo.servo_step(bank, lim, 1e-3)
+        angles.append(bank[0, servo.S_ANGLE])
+    held = position + rate * frame_s
+    assert bank[0, servo.S_TARGET] == pytest.approx(held, abs=1e-12)
+    assert max(angles) <= held + 1e-9, 'no overshoot past the frame the setpoint covered'
+    assert angles[-1] == pytest.approx(held, abs=1e-6)
+    assert abs(angles[-1]) < joint.angle_limit - 0.3
+    assert bank[0, servo.S_RATE] == pytest.approx(0.0, abs=1e-6)
 
 
 def test_depth_from_pressure_inverts_the_hydrostatic_pressure(params: SharkParameters) -> None:

@@ -97,7 +97,7 @@ def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, pr
              steps_per_sample: int, samples: np.ndarray, first_sample: int, end_sample: int) -> None:
     """Run gait plus dynamics for every vehicle, in place, recording a sample every ``steps_per_sample`` steps.
 
-    ``states`` (N, 12), ``gait_states`` (N, 5) and ``servos`` (N, 5, 5) advance in
+    ``states`` (N, 12), ``gait_states`` (N, 5) and ``servos`` (N, 5, servo.N_COLUMNS) advance in
     place; ``samples`` (N, S, 12) receives the states after each sample period in
     columns ``first_sample`` to ``end_sample`` (exclusive). The
     bank is each vehicle's servos (tail joints, then fins) and ``frame`` (N,) its
@@ -133,9 +133,11 @@ def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, pr
                         for j in range(3):
                             bank[j, servo.S_TARGET] = kin[j]
                             bank[j, servo.S_TARGET_RATE] = kin[3 + j]
+                            bank[j, servo.S_AGE] = 0.0
                         for j in range(2):
                             bank[3 + j, servo.S_TARGET] = fins[i, j]
                             bank[3 + j, servo.S_TARGET_RATE] = 0.0
+                            bank[3 + j, servo.S_AGE] = 0.0
                     servo.servo_step_into(bank, servo_limits, dt)
                     for j in range(3):
                         kin[j] = bank[j, servo.S_ANGLE]

@@ -6,8 +6,14 @@ of time constant tau and a slew-rate limit; its angle is clipped to the range.
 The joint acceleration the tail force needs comes from the rate's change over
 the step. Angles in rad, rates in rad/s, times in s.
 
-A bank of n servos is one (n, 5) array, columns S_ANGLE.. S_TARGET_RATE, with
-limits (n, 3) from :func:`limits`; :func:`servo_step` is compiled, as the
+The extrapolation (and the rate fed forward) lasts one servo frame from the
+setpoint's arrival, the time until the next one is due: a real position servo
+only ever holds the last pulse it was sent, so when setpoints stop coming the
+target stops where that frame took it and the servo holds there. It never runs
+on to its end stop on the last velocity.
+
+A bank of n servos is one (n, N_COLUMNS) array, columns S_ANGLE.. S_AGE, with
+limits (n, N_LIMITS) from :func:`limits`; :func:`servo_step` is compiled, as the
 simulator calls it every 1 ms, and :func:`servo_step_into` is the same step in
 place, for the batch's allocation-free loop.
 """
@@ -22,27 +28,32 @@ from shark_description.parameters import Servo, SharkParameters
 
 FloatArray = NDArray[np.float64]
 
-S_ANGLE, S_RATE, S_ACCELERATION, S_TARGET, S_TARGET_RATE = range(5)
-L_ANGLE, L_RATE, L_TAU = range(3)
+# S_AGE: time since the setpoint arrived, s.
+S_ANGLE, S_RATE, S_ACCELERATION, S_TARGET, S_TARGET_RATE, S_AGE = range(6)
+N_COLUMNS = 6
+# L_FRAME: how long a setpoint's rate is extrapolated, s: one frame at the servo's update rate.
+L_ANGLE, L_RATE, L_TAU, L_FRAME = range(4)
+N_LIMITS = 4
 # The robot's bank: rows of the three tail joints, then the port and starboard fins.
 TAIL, FINS = slice(0, 3), slice(3, 5)
 N_BANK = 5
 
 
 def bank_limits(params: SharkParameters) -> FloatArray:
-    """(N_BANK, 3) limits of the robot's bank: the tail joint servos, then the fin servos."""
+    """(N_BANK, N_LIMITS) limits of the robot's bank: the tail joint servos, then the fin servos."""
     return np.vstack([limits(params.joint_servo, TAIL.stop - TAIL.start), limits(params.fin_servo,
                                                                                  FINS.stop - FINS.start)])
 
 
 def limits(servo: Servo, count: int) -> FloatArray:
-    """(count, 3) limits of ``count`` servos of one kind: angle, rate, time constant."""
-    return np.tile([servo.angle_limit, servo.rate_limit, servo.time_constant], (count, 1))
+    """(count, N_LIMITS) limits of ``count`` servos of one kind: angle, rate, time constant, frame."""
+    return np.tile([servo.angle_limit, servo.rate_limit, servo.time_constant, 1.0 / servo.update_rate],
+                   (count, 1))
 
 
 def at_rest(count: int) -> FloatArray:
     """``count`` servos at zero, holding zero."""
-    return np.zeros((count, 5))
+    return np.zeros((count, N_COLUMNS))
 
 
 def with_setpoint(bank: FloatArray, rows: slice, position: FloatArray, velocity: FloatArray) -> FloatArray:
@@ -50,6 +61,7 @@ def with_setpoint(bank: FloatArray, rows: slice, position: FloatArray, velocity:
     out = bank.copy()
     out[rows, S_TARGET] = position
     out[rows, S_TARGET_RATE] = velocity
+    out[rows, S_AGE] = 0.0
     return out
 
 
@@ -65,9 +77,13 @@ def servo_step(bank: FloatArray, lim: FloatArray, dt: float) -> FloatArray:
 def servo_step_into(bank: FloatArray, lim: FloatArray, dt: float) -> None:
     """:func:`servo_step` in place: each row is read whole before it is written."""
     for i in range(bank.shape[0]):
+        # The setpoint's rate counts for the steps that start within its frame (half a step of margin
+        # for the sum of the ages' rounding); past it the target holds.
+        age = bank[i, S_AGE]
+        feed = bank[i, S_TARGET_RATE] if age + 0.5 * dt < lim[i, L_FRAME] else 0.0
         # The error compares angle and target at the same instant; then the target moves on.
-        wanted = bank[i, S_TARGET_RATE] + (bank[i, S_TARGET] - bank[i, S_ANGLE]) / max(lim[i, L_TAU], dt)
-        target = bank[i, S_TARGET] + bank[i, S_TARGET_RATE] * dt
+        wanted = feed + (bank[i, S_TARGET] - bank[i, S_ANGLE]) / max(lim[i, L_TAU], dt)
+        target = bank[i, S_TARGET] + feed * dt
         rate = min(max(wanted, -lim[i, L_RATE]), lim[i, L_RATE])
         angle = bank[i, S_ANGLE] + rate * dt
         if abs(angle) >= lim[i, L_ANGLE]:
@@ -78,3 +94,4 @@ def servo_step_into(bank: FloatArray, lim: FloatArray, dt: float) -> None:
         bank[i, S_RATE] = rate
         bank[i, S_ACCELERATION] = (rate - previous_rate) / dt
         bank[i, S_TARGET] = target
+        bank[i, S_AGE] = age + dt
