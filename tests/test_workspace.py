@@ -55,7 +55,7 @@ def test_ament_python_anatomy(package: str) -> None:
 # the others resolve through ros/rosdistro's rosdep/python.yaml (checked at 8468e88c, 2026-08-22).
 IMPORT_KEYS = {
     'numpy': 'python3-numpy', 'numba': 'python3-numba', 'yaml': 'python3-yaml', 'matplotlib': 'python3-matplotlib',
-    'rosbags': 'python3-rosbags-pip',  # pip: no Debian or Ubuntu package
+    'PIL': 'python3-pil', 'rosbags': 'python3-rosbags-pip',  # pip: no Debian or Ubuntu package
     'mcap': 'mcap-ros2-support',  # pip: rosdistro has no key for mcap alone; this one's package requires it
     'rclpy': 'rclpy', 'rcl_interfaces': 'rcl_interfaces', 'ament_index_python': 'ament_index_python',
     'launch': 'launch', 'launch_ros': 'launch_ros', 'scipy': 'python3-scipy',
@@ -69,7 +69,7 @@ UNDECLARED |= {'dask'}
 # Every non-workspace key the manifests use, and where rosdep resolves it.
 ROSDEP_KEYS = {
     **dict.fromkeys(('python3-numpy', 'python3-yaml', 'python3-matplotlib', 'python3-pytest', 'python3-numba',
-                     'python3-rosbags-pip', 'mcap-ros2-support', 'python3-scipy'), 'rosdep/python.yaml'),
+                     'python3-pil', 'python3-rosbags-pip', 'mcap-ros2-support', 'python3-scipy'), 'rosdep/python.yaml'),
     **dict.fromkeys(('rclpy', 'rcl_interfaces', 'builtin_interfaces', 'rosgraph_msgs', 'std_msgs', 'sensor_msgs',
                      'nav_msgs', 'geometry_msgs', 'tf2_msgs', 'robot_state_publisher', 'launch', 'launch_ros',
                      'ament_index_python', 'ros2bag', 'rosbag2_storage_mcap', 'ament_cmake',

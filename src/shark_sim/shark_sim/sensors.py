@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from shark_description.parameters import SharkParameters
 from shark_sim.frames import R_enu_flu, quaternion_from_matrix
 from shark_sim.model.dynamics import R_zyx, specific_force
+from shark_sim.terrain import HeightMap
 
 FloatArray = NDArray[np.float64]
 
@@ -97,6 +98,7 @@ class SensorSuite:
         self._accel_bias = self._rng.normal(0.0, imu.accel_bias, 3)
         self._gyro_bias = self._rng.normal(0.0, imu.gyro_bias, 3)
         self._depth_bias = float(self._rng.normal(0.0, params.depth_sensor.bias))
+        self._beam = beam_rays(params.altimeter.beam_width)
         bandwidth, dt = imu.rate / 2.0, 1.0 / imu.rate
         self._imu_constants = np.array([
             imu.accel_bias_random_walk * math.sqrt(dt), imu.gyro_bias_random_walk * math.sqrt(dt),
@@ -145,27 +147,54 @@ class SensorSuite:
         """Depth (m, positive down) the robot's firmware derives from a pressure (Pa)."""
         return self._p.environment.depth_from_pressure(pressure)
 
-    def altitude(self, x: FloatArray, seabed_depth: float) -> float:
-        """Echo-sounder range to a flat seabed at ``seabed_depth`` (m), m.
+    def altitude(self, x: FloatArray, seabed: float | HeightMap) -> float:
+        """Echo-sounder range (m) to the seabed: flat at depth ``seabed`` (m), or a height map.
 
-        The nearest seabed point inside the beam returns first: straight below when
-        the beam's axis is within half the beam width of vertical, else along the
-        beam's nearest edge. +inf for no echo (a dropout, past the maximum range, or
-        beam above the horizon), -inf below the minimum range (REP-117).
+        The nearest seabed point inside the beam returns first. Over a flat seabed
+        that is straight below when the beam's axis is within half the beam width of
+        vertical, else along the beam's nearest edge; over a height map it is the
+        shortest of the rays that sample the beam (:func:`beam_rays`). +inf for no
+        echo (a dropout, past the maximum range, beam above the horizon, transducer
+        out of the water), -inf below the minimum range (REP-117).
         """
         sonar = self._p.altimeter
         if self._rng.random() < sonar.dropout_probability:
             return math.inf
         rot = R_zyx(x[3], x[4], x[5])
-        height = seabed_depth - self._point_depth(x, np.array([sonar.x, 0.0, sonar.z]))
-        tilt = math.acos(min(max(float(rot[2, 2]), -1.0), 1.0))
-        beyond = max(tilt - sonar.beam_width / 2.0, 0.0)
-        if height <= 0.0 or beyond >= math.pi / 2:
-            return math.inf
-        distance = height / math.cos(beyond)
+        transducer = x[:3] + rot @ np.array([sonar.x, 0.0, sonar.z])
+        if isinstance(seabed, HeightMap):
+            if transducer[2] < 0.0:
+                return math.inf
+            distance = float(np.min(seabed.ray_ranges(transducer, self._beam @ rot.T, sonar.range_max)))
+            if not math.isfinite(distance):
+                return math.inf
+        else:
+            height = seabed - float(transducer[2])
+            tilt = math.acos(min(max(float(rot[2, 2]), -1.0), 1.0))
+            beyond = max(tilt - sonar.beam_width / 2.0, 0.0)
+            if height <= 0.0 or beyond >= math.pi / 2:
+                return math.inf
+            distance = height / math.cos(beyond)
         distance += float(self._rng.normal(0.0, sonar.noise_fraction * distance))
         if distance > sonar.range_max:
             return math.inf
         if distance < sonar.range_min:
             return -math.inf
         return float(_quantize(np.array(distance), sonar.resolution))
+
+
+def beam_rays(beam_width: float) -> FloatArray:
+    """Unit rays (25, 3), body FRD, that sample a conical beam about body +z (down).
+
+    The axis, 8 rays at a quarter of the width from it and 16 on its edge: the edge
+    ring is what finds the nearest point of a tilted seabed, and 16 of them leave
+    at most 0.2 % of range between the nearest ray and the true nearest edge point
+    over a flat bottom at 20 deg tilt (a 30 deg beam).
+    """
+    rays = [np.array([0.0, 0.0, 1.0])]
+    for off_axis, count in ((beam_width / 4.0, 8), (beam_width / 2.0, 16)):
+        for k in range(count):
+            azimuth = 2.0 * math.pi * k / count
+            rays.append(np.array([math.sin(off_axis) * math.cos(azimuth), math.sin(off_axis) * math.sin(azimuth),
+                                  math.cos(off_axis)]))
+    return np.array(rays)

@@ -1,0 +1,429 @@
+"""The seabed: a height map of depth over the horizontal plane, procedural or from a file.
+
+A :class:`HeightMap` holds the seabed depth (m, positive down, from the free
+surface) on a regular grid in the earth frame, NED: grid row ``i`` lies at north
+``north0 + i * resolution``, column ``j`` at east ``east0 + j * resolution``;
+between nodes the depth is bilinear, beyond the grid the edge rows and columns
+continue. Files and images are read north-up (their first row is the north
+edge), as GIS rasters and heightmap images are drawn, and centred on the odom
+origin.
+
+:func:`load_terrain` builds one from a :class:`TerrainSpec`: a flat seabed, a
+seeded procedural reef (:func:`procedural_reef`), or a grid from a file:
+
+- ``.npy`` / ``.csv``: a 2-D array of seabed elevation, m, up positive (negative
+  below the surface: the convention of digital elevation models such as GEBCO's);
+- ``.tif`` / ``.tiff``: a single-band GeoTIFF of elevation, m; its cell size from
+  the ModelPixelScale tag (33550), which GDAL writes for every north-up raster
+  (the CRS is not used: the grid is placed at the odom origin);
+- ``.png``: an 8- or 16-bit grey heightmap image, black at ``depth`` and white
+  ``height_range`` m above it.
+
+The same spec always builds the same map, so a bag that carries the spec (the
+simulator publishes it as JSON, :meth:`TerrainSpec.to_json`) is enough to redraw
+the seabed after the run.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from enum import Enum
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from PIL import Image, TiffImagePlugin
+
+FloatArray = NDArray[np.float64]
+
+# TIFF tag of the GeoTIFF cell size (ScaleX, ScaleY, ScaleZ), GeoTIFF 1.0 specification section 2.6.1.
+MODEL_PIXEL_SCALE_TAG = 33550
+_MARCH_BLOCK = 64  # samples per ray and pass of the march
+MIN_DEPTH = 0.3  # m: a reef crest stays this far under the surface (the robot surveys below it)
+
+
+class TerrainKind(Enum):
+    """Where the height map comes from."""
+
+    REEF = 'reef'
+    FLAT = 'flat'
+    FILE = 'file'
+
+
+class TerrainError(ValueError):
+    """A terrain that cannot be built; the message names the parameter or file and the limit."""
+
+
+@dataclass(frozen=True)
+class TerrainSpec:
+    """Everything that determines the seabed.
+
+    Attributes:
+        kind: Procedural reef, flat seabed or a file.
+        seed: The reef's seed.
+        depth: Reef: depth of the mean bottom at the origin, m. Image heightmap: depth of black.
+        seabed_depth: Flat seabed: its depth, m.
+        file: The grid file (kind FILE).
+        resolution: Cell size of .npy, .csv and .png grids, m (a GeoTIFF carries its own).
+        height_range: Image heightmap: height of white above black, m.
+
+    """
+
+    kind: TerrainKind = TerrainKind.REEF
+    seed: int = 1
+    depth: float = 8.0
+    seabed_depth: float = 20.0
+    file: str = ''
+    resolution: float = 0.5
+    height_range: float = 3.0
+
+    @classmethod
+    def from_parameter(cls, terrain: str, *, seed: int = 1, depth: float = 8.0, seabed_depth: float = 20.0,
+                       resolution: float = 0.5, height_range: float = 3.0) -> TerrainSpec:
+        """The spec of the simulator's ``terrain`` parameter: ``reef``, ``flat`` or a file path."""
+        text = terrain.strip()
+        if not text:
+            raise TerrainError('terrain: empty; give reef, flat or a grid file (.npy, .csv, .png, .tif)')
+        if text in (TerrainKind.REEF.value, TerrainKind.FLAT.value):
+            kind = TerrainKind(text)
+            file = ''
+        else:
+            if Path(text).suffix.lower() not in _LOADERS:
+                raise TerrainError(f'terrain: {text!r} is neither reef, flat nor a grid file '
+                                   f'({", ".join(sorted(_LOADERS))})')
+            kind, file = TerrainKind.FILE, text
+        spec = cls(kind, int(seed), float(depth), float(seabed_depth), file, float(resolution),
+                   float(height_range))
+        spec.check()
+        return spec
+
+    def check(self) -> None:
+        """Raise :class:`TerrainError` naming the first field outside its range."""
+        for name, value, low, high in (('depth', self.depth, 0.5, 1000.0),
+                                       ('seabed_depth', self.seabed_depth, 0.5, 1000.0),
+                                       ('resolution', self.resolution, 0.01, 100.0),
+                                       ('height_range', self.height_range, 0.0, 1000.0)):
+            if not (math.isfinite(value) and low <= value <= high):
+                raise TerrainError(f'terrain {name}: {value} outside [{low:g}, {high:g}]')
+        if not 0 <= self.seed < 2**31:
+            raise TerrainError(f'terrain seed: {self.seed} outside [0, 2^31)')
+
+    def to_json(self) -> str:
+        """The spec as JSON text (what the simulator publishes on ``sim/terrain``)."""
+        return json.dumps({**asdict(self), 'kind': self.kind.value}, sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> TerrainSpec:
+        """The spec :meth:`to_json` wrote."""
+        try:
+            data = json.loads(text)
+            spec = cls(TerrainKind(data['kind']), int(data['seed']), float(data['depth']),
+                       float(data['seabed_depth']), str(data['file']), float(data['resolution']),
+                       float(data['height_range']))
+        except (ValueError, KeyError, TypeError) as err:
+            raise TerrainError(f'terrain spec: cannot read {text!r}: {err}') from err
+        spec.check()
+        return spec
+
+
+@dataclass(frozen=True, eq=False)
+class HeightMap:
+    """Seabed depth (m, down positive) on a regular NED grid; see the module's notes."""
+
+    depth: FloatArray  # (rows along north, columns along east)
+    north0: float
+    east0: float
+    resolution: float
+    shallowest: float = field(init=False, default=0.0)  # the least depth anywhere, m (from the grid)
+
+    def __post_init__(self) -> None:
+        grid = np.asarray(self.depth, dtype=np.float64)
+        if grid.ndim != 2 or min(grid.shape) < 2:
+            raise TerrainError(f'height map: need a 2-D grid of at least 2 x 2, got shape {grid.shape}')
+        if not np.all(np.isfinite(grid)):
+            raise TerrainError('height map: the grid has non-finite cells (no-data values are not supported)')
+        if not self.resolution > 0.0:
+            raise TerrainError(f'height map: resolution {self.resolution} m must be positive')
+        grid = grid.copy()
+        grid.flags.writeable = False
+        object.__setattr__(self, 'depth', grid)
+        object.__setattr__(self, 'shallowest', float(grid.min()))
+
+    @classmethod
+    def centred(cls, depth: FloatArray, resolution: float) -> HeightMap:
+        """A grid (rows northward) centred on the origin."""
+        rows, cols = np.shape(depth)
+        return cls(np.asarray(depth, dtype=np.float64), -(rows - 1) * resolution / 2.0,
+                   -(cols - 1) * resolution / 2.0, float(resolution))
+
+    def axes(self) -> tuple[FloatArray, FloatArray]:
+        """North (rows,) and east (columns,) coordinates of the grid nodes, m."""
+        rows, cols = self.depth.shape
+        north = self.north0 + np.arange(rows, dtype=np.float64) * self.resolution
+        east = self.east0 + np.arange(cols, dtype=np.float64) * self.resolution
+        return north, east
+
+    def depth_ned(self, north: FloatArray | float, east: FloatArray | float) -> FloatArray:
+        """Seabed depth (m) at NED ``north``, ``east`` (m), bilinear, element-wise."""
+        rows, cols = self.depth.shape
+        fi = np.clip((np.asarray(north, dtype=np.float64) - self.north0) / self.resolution, 0.0, rows - 1.0)
+        fj = np.clip((np.asarray(east, dtype=np.float64) - self.east0) / self.resolution, 0.0, cols - 1.0)
+        i = np.minimum(fi.astype(np.int64), rows - 2)
+        j = np.minimum(fj.astype(np.int64), cols - 2)
+        ti, tj = fi - i, fj - j
+        grid = self.depth
+        south_west, north_west = grid[i, j], grid[i + 1, j]
+        south_east, north_east = grid[i, j + 1], grid[i + 1, j + 1]
+        west = south_west + (north_west - south_west) * ti
+        east_side = south_east + (north_east - south_east) * ti
+        return np.asarray(west + (east_side - west) * tj, dtype=np.float64)
+
+    def depth_enu(self, x_east: FloatArray | float, y_north: FloatArray | float) -> FloatArray:
+        """Seabed depth (m, down positive) at odom (ENU) ``x`` east, ``y`` north, m."""
+        return self.depth_ned(y_north, x_east)
+
+    def normal_ned(self, north: FloatArray | float, east: FloatArray | float) -> FloatArray:
+        """Unit normals (..., 3), NED, of the seabed pointing into the water (up: negative down)."""
+        h = self.resolution / 2.0
+        d_north = (self.depth_ned(np.add(north, h), east) - self.depth_ned(np.subtract(north, h), east)) / (2 * h)
+        d_east = (self.depth_ned(north, np.add(east, h)) - self.depth_ned(north, np.subtract(east, h))) / (2 * h)
+        # The seabed is z = depth(n, e); its normal toward smaller z (the water) is (dd/dn, dd/de, -1).
+        normal = np.stack([d_north, d_east, -np.ones_like(d_north)], axis=-1)
+        return np.asarray(normal / np.linalg.norm(normal, axis=-1, keepdims=True), dtype=np.float64)
+
+    def ray_ranges(self, origin: FloatArray, directions: FloatArray, max_range: float) -> FloatArray:
+        """Distance (m) along each unit ray (k, 3), NED, from ``origin`` (3,) to the seabed; inf if none within
+        ``max_range``; 0 for an origin in the seabed.
+
+        Marches in steps of a fifth of a cell (at most 5 cm), from where a ray could
+        first reach the shallowest point of the map, in blocks until every ray has
+        crossed; then refines each first crossing by regula falsi: the error is far
+        below a centimetre wherever the seabed is smooth at the cell scale.
+        """
+        origin = np.asarray(origin, dtype=np.float64)
+        dirs = np.asarray(directions, dtype=np.float64)
+        out = np.full(dirs.shape[0], math.inf)
+        if origin[2] >= float(self.depth_ned(origin[0], origin[1])):
+            return np.zeros(dirs.shape[0])
+        step = min(self.resolution / 5.0, 0.05)
+        down = dirs[:, 2]
+        # Above the shallowest point a ray that does not descend meets nothing; one that does, nothing
+        # before it reaches that depth.
+        above = origin[2] < self.shallowest
+        live = ~(above & (down <= 0.0))
+        start = np.where(above & (down > 0.0), np.maximum(0.0, (self.shallowest - origin[2]) / np.where(
+            down > 0.0, down, 1.0) - step), 0.0)
+        live &= start <= max_range
+        block = np.arange(_MARCH_BLOCK) * step
+        offset = 0.0
+        while live.any() and offset <= max_range:
+            rays = np.flatnonzero(live)
+            s = start[rays, None] + offset + block[None, :]
+            points = origin + s[..., None] * dirs[rays, None, :]
+            gap = self.depth_ned(points[..., 0], points[..., 1]) - points[..., 2]
+            crossed = gap <= 0.0
+            for row, ray in enumerate(rays):
+                hits = np.flatnonzero(crossed[row])
+                if hits.size == 0:
+                    continue
+                first = int(hits[0])
+                if first == 0:
+                    out[ray] = s[row, 0] if offset == 0.0 else self._refine(
+                        origin, dirs[ray], s[row, 0] - step, self._gap(origin, dirs[ray], s[row, 0] - step),
+                        s[row, 0], gap[row, 0])
+                else:
+                    out[ray] = self._refine(origin, dirs[ray], s[row, first - 1], gap[row, first - 1],
+                                            s[row, first], gap[row, first])
+                live[ray] = False
+            offset += _MARCH_BLOCK * step
+        out[out > max_range] = math.inf
+        return out
+
+    def _gap(self, origin: FloatArray, direction: FloatArray, s: float) -> float:
+        point = origin + s * direction
+        return float(self.depth_ned(point[0], point[1])) - float(point[2])
+
+    def _refine(self, origin: FloatArray, direction: FloatArray, s0: float, g0: float, s1: float,
+                g1: float) -> float:
+        """The crossing between ``s0`` (above the seabed, gap g0 > 0) and ``s1`` (g1 <= 0): regula falsi."""
+        for _ in range(8):
+            s = s0 + g0 * (s1 - s0) / (g0 - g1)
+            g = self._gap(origin, direction, s)
+            if abs(g) < 1e-6:
+                return s
+            if g > 0.0:
+                s0, g0 = s, g
+            else:
+                s1, g1 = s, g
+        return s0 + g0 * (s1 - s0) / (g0 - g1)
+
+
+# The procedural reef, a fore-reef terrace with spurs and grooves and coral heads. Scales:
+# - Slope: the upper fore reef "slopes downward somewhat gently at first and then ever more steeply"
+#   (coral-reef-info.com, Fore Reef Zone); 3 deg chosen for the gentle terrace a survey flies over,
+#   deepening to the north (the reef front faces north; the crest is to the south).
+# - Spurs and grooves: grooves "a few meters wide and deep" between seaward coral ridges (Hopley (ed.),
+#   Encyclopedia of Modern Coral Reefs, 2011, "Spurs and Grooves"); spurs "separated from each other by
+#   1 - 5 meters" of sand (NOAA CMECS, Spur and Groove Coral Reef, unit 210); mean groove length 32 to
+#   93 m on four southern Great Barrier Reef reefs (Duce et al. 2014, J. Coastal Research SI 70).
+#   Chosen: spur crests 6 to 12 m apart, 4 to 9 m wide at the base (grooves 1 to 5 m), 0.6 to 2 m high,
+#   in segments 30 to 95 m long down the slope with 5 to 20 m between them, meandering by up to 2 m.
+# - Coral heads (bommies): massive Porites "can grow to over 6 m in diameter and several metres high",
+#   large ones on the reef-front terrace at 6 to 12 m depth (Lewis et al. 2021, Sci. Rep. 11, 15334,
+#   citing Done and Potts 1992); up to 8 m across (Lizard Island Field Guide, Porites spp. massive).
+#   Chosen: one head per 150 m^2, diameters log-normal about 2.5 m within 1 to 7 m, height 0.3 to 0.6
+#   of the diameter and at most 3 m, a rounded dome.
+# - Rubble and small colonies: 5 cm RMS roughness with a 1/f^2 spectrum above 1 m wavelengths (chosen).
+REEF_EXTENT = 160.0  # m, square, centred on the origin
+REEF_RESOLUTION = 0.25  # m: a few cells across the smallest coral head
+REEF_SLOPE = math.radians(3.0)
+SPUR_SPACING = (6.0, 12.0)  # m between spur crests
+SPUR_WIDTH = (4.0, 9.0)  # m at the base
+SPUR_HEIGHT = (0.6, 2.0)  # m
+SPUR_LENGTH = (30.0, 95.0)  # m down the slope
+SPUR_GAP = (5.0, 20.0)  # m between one segment of a ridge and the next down the slope
+SPUR_MEANDER = 2.0  # m
+HEAD_DENSITY = 1.0 / 150.0  # per m^2
+HEAD_DIAMETER_MEDIAN = 2.5  # m
+HEAD_DIAMETER = (1.0, 7.0)  # m
+HEAD_ASPECT = (0.3, 0.6)  # height / diameter
+HEAD_MAX_HEIGHT = 3.0  # m
+ROUGHNESS_RMS = 0.05  # m
+
+
+def _smoothstep(x: FloatArray) -> FloatArray:
+    t = np.clip(x, 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def procedural_reef(seed: int, depth: float) -> HeightMap:
+    """The seeded reef: ``depth`` (m) is the mean bottom's depth at the origin; see the scales above."""
+    rng = np.random.default_rng(seed)
+    n_cells = round(REEF_EXTENT / REEF_RESOLUTION) + 1
+    axis = (np.arange(n_cells) - (n_cells - 1) / 2.0) * REEF_RESOLUTION
+    north, east = np.meshgrid(axis, axis, indexing='ij')
+    half = REEF_EXTENT / 2.0
+    relief = np.zeros_like(north)
+
+    # Spurs: ridges down the slope (along north), one after another across it (along east).
+    crest = -half + rng.uniform(*SPUR_SPACING) / 2.0
+    while crest < half:
+        width = rng.uniform(*SPUR_WIDTH)
+        height = rng.uniform(*SPUR_HEIGHT)
+        meander = rng.uniform(0.0, SPUR_MEANDER)
+        wavelength = rng.uniform(20.0, 60.0)
+        phase = rng.uniform(0.0, 2.0 * math.pi)
+        centre = crest + meander * np.sin(2.0 * math.pi * north[:, 0] / wavelength + phase)
+        across = (east - centre[:, None]) / (width / 2.0)
+        profile = np.clip(1.0 - across * across, 0.0, None)
+        # Down the slope the ridge runs in segments, each ending where its groove meets the next.
+        taper = np.zeros(n_cells)
+        start = -half - rng.uniform(0.0, SPUR_LENGTH[1])
+        while start < half:
+            length = rng.uniform(*SPUR_LENGTH)
+            taper = np.maximum(taper, _smoothstep((north[:, 0] - start) / 5.0)
+                               * _smoothstep((start + length - north[:, 0]) / 5.0))
+            start += length + rng.uniform(*SPUR_GAP)
+        relief = np.maximum(relief, height * profile * taper[:, None])
+        crest += rng.uniform(*SPUR_SPACING)
+
+    # Coral heads, on whatever is below them.
+    count = rng.poisson(HEAD_DENSITY * REEF_EXTENT**2)
+    heads = np.zeros_like(north)
+    for _ in range(count):
+        diameter = float(np.clip(HEAD_DIAMETER_MEDIAN * math.exp(rng.normal(0.0, 0.45)), *HEAD_DIAMETER))
+        height = min(diameter * rng.uniform(*HEAD_ASPECT), HEAD_MAX_HEIGHT)
+        cn, ce = rng.uniform(-half, half, 2)
+        radius = diameter / 2.0
+        rows = slice(max(0, int((cn - radius + half) / REEF_RESOLUTION)),
+                     min(n_cells, int((cn + radius + half) / REEF_RESOLUTION) + 2))
+        cols = slice(max(0, int((ce - radius + half) / REEF_RESOLUTION)),
+                     min(n_cells, int((ce + radius + half) / REEF_RESOLUTION) + 2))
+        r2 = ((north[rows, cols] - cn)**2 + (east[rows, cols] - ce)**2) / radius**2
+        dome = height * np.clip(1.0 - r2, 0.0, None)**0.6
+        heads[rows, cols] = np.maximum(heads[rows, cols], dome)
+
+    # Roughness: white noise shaped to a 1/f^2 spectrum, wavelengths from 1 m up, scaled to its RMS.
+    freq = np.fft.fftfreq(n_cells, REEF_RESOLUTION)
+    f = np.hypot(freq[:, None], freq[None, :])
+    shaped = np.fft.fft2(rng.normal(size=(n_cells, n_cells))) * np.where((f > 0) & (f <= 1.0),
+                                                                          1.0 / np.maximum(f, 1e-9), 0.0)
+    rough = np.real(np.fft.ifft2(shaped))
+    rough *= ROUGHNESS_RMS / max(float(rough.std()), 1e-12)
+
+    bottom = depth + math.tan(REEF_SLOPE) * north
+    seabed = np.maximum(bottom - relief - heads - rough, MIN_DEPTH)
+    return HeightMap.centred(seabed, REEF_RESOLUTION)
+
+
+def flat_seabed(depth: float) -> HeightMap:
+    """A flat seabed at ``depth`` (m): a 2 x 2 grid whose edges run on for ever."""
+    return HeightMap.centred(np.full((2, 2), float(depth)), 1.0)
+
+
+def _north_up(elevation: FloatArray) -> FloatArray:
+    """Depth with rows northward from a north-up elevation raster (first row north, up positive)."""
+    return np.asarray(-elevation[::-1, :], dtype=np.float64)
+
+
+def _load_npy(path: Path, spec: TerrainSpec) -> HeightMap:
+    return HeightMap.centred(_north_up(np.asarray(np.load(path, allow_pickle=False), dtype=np.float64)),
+                             spec.resolution)
+
+
+def _load_csv(path: Path, spec: TerrainSpec) -> HeightMap:
+    return HeightMap.centred(_north_up(np.loadtxt(path, delimiter=',', ndmin=2)), spec.resolution)
+
+
+def _load_png(path: Path, spec: TerrainSpec) -> HeightMap:
+    with Image.open(path) as image:
+        if image.mode not in ('L', 'I;16', 'I;16B', 'I'):
+            raise TerrainError(f'terrain {path}: a grey heightmap (8 or 16 bit) is needed, the image is '
+                               f'{image.mode}')
+        full_scale = 255.0 if image.mode == 'L' else 65535.0
+        level = np.asarray(image, dtype=np.float64) / full_scale
+    return HeightMap.centred((spec.depth - spec.height_range * level)[::-1, :], spec.resolution)
+
+
+def _load_tiff(path: Path, spec: TerrainSpec) -> HeightMap:
+    with Image.open(path) as image:
+        if image.mode not in ('F', 'I', 'I;16', 'I;16S'):
+            raise TerrainError(f'terrain {path}: a single-band elevation GeoTIFF is needed, the image is '
+                               f'{image.mode}')
+        scale = image.tag_v2.get(MODEL_PIXEL_SCALE_TAG) if isinstance(
+            image, TiffImagePlugin.TiffImageFile) else None
+        elevation = np.asarray(image, dtype=np.float64)
+    resolution = spec.resolution
+    if scale is not None:
+        sx, sy = float(scale[0]), float(scale[1])
+        if not (sx > 0.0 and abs(sx - sy) <= 1e-6 * sx):
+            raise TerrainError(f'terrain {path}: cells of {sx} x {sy} m; only square cells are supported')
+        resolution = sx
+    return HeightMap.centred(_north_up(elevation), resolution)
+
+
+_LOADERS = {'.npy': _load_npy, '.csv': _load_csv, '.png': _load_png, '.tif': _load_tiff, '.tiff': _load_tiff}
+
+
+def load_terrain(spec: TerrainSpec) -> HeightMap:
+    """The height map of ``spec``; :class:`TerrainError` for a file that cannot be read or a bad field."""
+    spec.check()
+    if spec.kind is TerrainKind.FLAT:
+        return flat_seabed(spec.seabed_depth)
+    if spec.kind is TerrainKind.REEF:
+        return procedural_reef(spec.seed, spec.depth)
+    path = Path(spec.file)
+    loader = _LOADERS.get(path.suffix.lower())
+    if loader is None:
+        raise TerrainError(f'terrain {path}: unknown format; use one of {", ".join(sorted(_LOADERS))}')
+    try:
+        hmap = loader(path, spec)
+    except TerrainError:
+        raise
+    except (OSError, ValueError) as err:
+        raise TerrainError(f'terrain {path}: cannot read it: {err}') from err
+    if hmap.shallowest < 0.0:
+        raise TerrainError(f'terrain {path}: the seabed rises {-hmap.shallowest:.2f} m above the surface')
+    return hmap
