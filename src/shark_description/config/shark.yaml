@@ -146,3 +146,17 @@ altimeter:
   latency: {value: 50.0, unit: ms, source: "chosen: processing after the echo"}
   x: {value: 0.30, unit: m, source: "chosen: sensor cabin, looking down"}
   z: {value: 0.12, unit: m, source: "chosen: on the belly of the hull"}
+
+# Power (model notes section 1: "Li-Po battery 14.8 V 5200 mAh").
+battery:
+  cells: {value: 4, unit: "1", source: "model notes section 1: 14.8 V is four Li-Po cells of 3.7 V nominal in series (4S)"}
+  capacity: {value: 5200, unit: mAh, source: "model notes section 1: 5200 mAh"}
+  cell_ocv: {value: [3.30, 3.60, 3.69, 3.74, 3.77, 3.81, 3.85, 3.91, 3.98, 4.07, 4.20], unit: V, source: "chosen: resting voltage of a LiCoO2 polymer cell at 0 to 100 % charge in 10 % steps; the shape of the manufacturers' 0.2 C discharge curves: 4.20 V full, 3.7 V nominal near 30 %, storage 3.8 V near 45 %, a steep knee below 10 %, 3.3 V empty (above the 3.0 V cut-off)"}
+  cell_resistance: {value: 8.0, unit: mohm, source: "chosen: DC internal resistance of a 5 Ah 25 to 35 C hobby Li-Po cell (3 to 10 mohm when new)"}
+
+electrical:
+  base_load: {value: 1.5, unit: W, source: "chosen: STM32F4 at 168 MHz (about 0.3 W), BNO055 (about 0.04 W), MS5837, Blue Robotics Ping (5 V, up to 100 mA: 0.5 W), stepper driver logic, through a DC-DC converter of about 85 % efficiency"}
+  servo_idle: {value: 0.06, unit: W, source: "chosen: a digital servo's quiescent current, about 10 mA at 6 V, for each of the five servos"}
+  servo_efficiency: {value: 0.5, unit: "1", source: "chosen: brushed motor and spur gearbox of a hobby servo, 40 to 60 % from battery to shaft; braking a load costs current as driving it does"}
+  stepper_moving: {value: 5.0, unit: W, source: "chosen: a NEMA 17 class stepper at about 1 A per phase, 2 phases, 2.5 ohm coils, driven while the weight moves"}
+  stepper_holding: {value: 0.5, unit: W, source: "chosen: a lead screw holds the weight by itself, so the driver drops to a small standby current between moves"}

@@ -251,6 +251,28 @@ class Altimeter:
 
 
 @dataclass(frozen=True)
+class Battery:
+    """The Li-Po pack: cells in series, capacity, open-circuit voltage curve, internal resistance."""
+
+    cells: float = _spec(D.DIMENSIONLESS, 1.0, 12.0)
+    capacity: float = _spec(D.CHARGE, 36.0, 3.6e6)
+    # Open-circuit voltage of one cell at state of charge 0, 0.1, ..., 1.0 (resting, after relaxation).
+    cell_ocv: tuple[float, ...] = _spec(D.VOLTAGE, 2.5, 4.35, size=11)
+    cell_resistance: float = _spec(D.RESISTANCE, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class Electrical:
+    """What draws on the battery: the electronics, the servos, the stepper (section 1)."""
+
+    base_load: float = _spec(D.POWER, 0.0, 100.0)
+    servo_idle: float = _spec(D.POWER, 0.0, 20.0)
+    servo_efficiency: float = _spec(D.DIMENSIONLESS, 0.05, 1.0)
+    stepper_moving: float = _spec(D.POWER, 0.0, 100.0)
+    stepper_holding: float = _spec(D.POWER, 0.0, 100.0)
+
+
+@dataclass(frozen=True)
 class SharkParameters:
     """The whole parameter set of the robot."""
 
@@ -269,6 +291,8 @@ class SharkParameters:
     imu: Imu
     depth_sensor: DepthSensor
     altimeter: Altimeter
+    battery: Battery
+    electrical: Electrical
 
 
 T = TypeVar('T')

@@ -41,6 +41,10 @@ class Dimension(Enum):
     LEAD = 'm/rev'
     STEP_RATE = 'steps/s'
     STEP_ACCELERATION = 'steps/s^2'
+    CHARGE = 'C'
+    VOLTAGE = 'V'
+    RESISTANCE = 'ohm'
+    POWER = 'W'
 
 
 _DEG = math.pi / 180.0
@@ -87,6 +91,14 @@ UNITS: dict[str, tuple[Dimension, float]] = {
     'mm/rev': (Dimension.LEAD, 1e-3),
     'steps/s': (Dimension.STEP_RATE, 1.0),
     'steps/s^2': (Dimension.STEP_ACCELERATION, 1.0),
+    'C': (Dimension.CHARGE, 1.0),
+    'A h': (Dimension.CHARGE, 3600.0),
+    'mAh': (Dimension.CHARGE, 3.6),
+    'V': (Dimension.VOLTAGE, 1.0),
+    'ohm': (Dimension.RESISTANCE, 1.0),
+    'mohm': (Dimension.RESISTANCE, 1e-3),
+    'W': (Dimension.POWER, 1.0),
+    'mW': (Dimension.POWER, 1e-3),
 }
 
 
