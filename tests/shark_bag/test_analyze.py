@@ -9,9 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shark_bag.analyze import analyze, main
+from shark_bag.analyze import analyze, main, terrain_window
 from shark_bag.bag import create_bag, qos_dict
 from shark_description.parameters import SharkParameters
+from shark_sim.terrain import TerrainSpec, load_terrain
 from shark_types import ros2_msgdef, type_hash
 from tests.shark_bag import build
 
@@ -91,3 +92,59 @@ def test_unreadable_bag_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureF
     (tmp_path / 'empty').mkdir()
     assert main([str(tmp_path / 'empty'), '--out', str(tmp_path / 'out')]) == 2
     assert 'cannot read the bag' in capsys.readouterr().err
+
+
+def test_the_terrain_collisions_failsafe_and_battery_come_from_the_bag(tmp_path: Path, params: SharkParameters) -> None:
+    # A straight run over a seeded reef, with the simulator's latched terrain spec and its counters.
+    bag = create_bag(tmp_path / 'reef2')
+    spec = TerrainSpec(seed=4)
+    records = {}
+    for name, typename in (('/odom', 'nav_msgs/msg/Odometry'), ('/sim/terrain', 'std_msgs/msg/String'),
+                           ('/sim/collisions', 'std_msgs/msg/UInt32'),
+                           ('/failsafe/status', 'shark_interfaces/msg/FailsafeStatus'),
+                           ('/battery/state', 'sensor_msgs/msg/BatteryState')):
+        records[name] = (bag.add_topic(name, typename, ros2_msgdef(typename), type_hash(typename),
+                                       [qos_dict(True, name != '/odom', 1)]), typename)
+
+    def put(name: str, msg: object, t: float) -> None:
+        record, typename = records[name]
+        if hasattr(msg, 'header'):
+            msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), round((t % 1) * 1e9)
+        ns = 10**18 + round(t * 1e9)
+        bag.write(record, build.serialize(msg, typename), ns, ns)
+
+    text = build.new('std_msgs/msg/String')
+    text.data = spec.to_json()
+    put('/sim/terrain', text, 0.0)
+    for t in range(21):
+        odom = build.new('nav_msgs/msg/Odometry')
+        odom.pose.pose.position.x, odom.pose.pose.position.y, odom.pose.pose.position.z = 0.5 * t, 0.2 * t, -3.0
+        put('/odom', odom, float(t))
+        state = build.new('sensor_msgs/msg/BatteryState')
+        state.voltage, state.current, state.charge = 16.0, -0.5, 5.2 - 0.5 * t / 3600.0
+        put('/battery/state', state, float(t))
+    for count in (1, 2):
+        total = build.new('std_msgs/msg/UInt32')
+        total.data = count
+        put('/sim/collisions', total, 5.0 * count)
+    status = build.new('shark_interfaces/msg/FailsafeStatus')
+    status.state, status.causes, status.reason = 1, 4, 'failsafe: battery low'
+    put('/failsafe/status', status, 12.0)
+    bag.close()
+    result = analyze(tmp_path / 'reef2', params)
+    assert result['collisions'] == 2
+    assert result['failsafe'] == [{'stamp_s': 12.0, 'state': 1, 'causes': 4, 'reason': 'failsafe: battery low'}]
+    assert result['battery']['energy_used_j'] == pytest.approx(16.0 * 0.5 * 20.0)
+    assert result['battery']['charge_used_ah'] == pytest.approx(0.5 * 20.0 / 3600.0, abs=1e-6)  # float32 charge
+    assert TerrainSpec(**{**result['terrain'], 'kind': spec.kind}) == spec
+    assert main([str(tmp_path / 'reef2'), '--out', str(tmp_path / 'out')]) == 0
+    assert (tmp_path / 'out' / 'reef2_terrain.png').read_bytes()[:4] == b'\x89PNG'
+    # The drawn seabed is the simulator's: the same spec rebuilds the same map.
+    hmap, east, north, grid = terrain_window(spec, result['_data'].position)
+    assert grid[0, 0] == pytest.approx(float(load_terrain(spec).depth_enu(east[0], north[0])))
+    assert east[0] == pytest.approx(-10.0)
+    assert north[-1] >= 4.0 + 10.0 - hmap.resolution
+    # A bag without a terrain (a recording of another simulator) gets no terrain plot.
+    write_turn(tmp_path / 'turn', params, 20.0)
+    assert main([str(tmp_path / 'turn'), '--out', str(tmp_path / 'out')]) == 0
+    assert not (tmp_path / 'out' / 'turn_terrain.png').exists()

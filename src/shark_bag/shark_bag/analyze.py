@@ -7,6 +7,10 @@ Each metric comes twice: from ground truth (/odom) and from the sensors alone (d
 from /depth/pressure, turn rate and heading from /imu/data). Writes analysis.json
 and one PNG per bag (path in 3-D and from above, speed, depth and attitude over
 time); given several bags, also plots each metric against the parameter they sweep.
+Where the bag carries the simulator's seabed (/sim/terrain, the terrain spec the
+height map is rebuilt from), a second PNG per bag draws the path over it; the
+collisions (/sim/collisions), failsafe changes (/failsafe/status) and the battery
+(/battery/state: energy and charge used) go into the JSON.
 Times are the messages' header stamps (sim time for a free-running run), s.
 """
 
@@ -32,11 +36,15 @@ from shark_description.errors import ParameterError
 from shark_description.parameters import SharkParameters, add_robot_parameters_argument, load_parameter_files
 from shark_sim import metrics
 from shark_sim.reproduce import finite_or_none
+from shark_sim.terrain import HeightMap, TerrainError, TerrainSpec, load_terrain
 from shark_types import typestore
 
 FloatArray = NDArray[np.float64]
 TOPICS = {'/odom': 'nav_msgs/msg/Odometry', '/imu/data': 'sensor_msgs/msg/Imu',
-          '/depth/pressure': 'sensor_msgs/msg/FluidPressure', '/gait/command': 'shark_interfaces/msg/GaitCommand'}
+          '/depth/pressure': 'sensor_msgs/msg/FluidPressure', '/gait/command': 'shark_interfaces/msg/GaitCommand',
+          '/sim/terrain': 'std_msgs/msg/String', '/sim/collisions': 'std_msgs/msg/UInt32',
+          '/failsafe/status': 'shark_interfaces/msg/FailsafeStatus', '/battery/state': 'sensor_msgs/msg/BatteryState'}
+TERRAIN_MARGIN_M = 10.0  # of seabed drawn around the path
 TURNING_YAW_RATE_DEG_S = 1.0  # below this a segment counts as straight: no circle is fitted
 
 
@@ -55,6 +63,10 @@ class BagData:
     pressure_t: FloatArray
     pressure: FloatArray
     commands: list[tuple[float, float, float, float, bool]] = field(default_factory=list)
+    terrain: TerrainSpec | None = None
+    collisions: int = 0
+    failsafe: list[tuple[float, int, int, str]] = field(default_factory=list)  # stamp, state, causes, reason
+    battery: FloatArray = field(default_factory=lambda: np.zeros((0, 4)))  # stamp, voltage, current, charge
 
 
 def _stamp(msg: Any) -> float:
@@ -101,7 +113,10 @@ def load(bag: Path) -> BagData:
         imu = decode_columns(store, TOPICS['/imu/data'], raws['/imu/data'], _IMU)
         pressure = decode_columns(store, TOPICS['/depth/pressure'], raws['/depth/pressure'], _PRESSURE)
         gait: list[Any] = [store.deserialize_cdr(raw, TOPICS['/gait/command']) for raw in raws['/gait/command']]
-    except BagError:
+        extra: dict[str, list[Any]] = {topic: [store.deserialize_cdr(raw, TOPICS[topic]) for raw in raws[topic]]
+                 for topic in ('/sim/terrain', '/sim/collisions', '/failsafe/status', '/battery/state')}
+        terrain = TerrainSpec.from_json(extra['/sim/terrain'][-1].data) if extra['/sim/terrain'] else None
+    except (BagError, TerrainError):
         raise
     except Exception as err:  # rosbags raises its own error kinds for unreadable bags
         raise BagError(f'{bag}: cannot read the bag: {err}') from err
@@ -129,6 +144,11 @@ def load(bag: Path) -> BagData:
         pressure_t=_seconds(pressure),
         pressure=pressure['fluid_pressure'],
         commands=sorted(commands),
+        terrain=terrain,
+        collisions=max((int(m.data) for m in extra['/sim/collisions']), default=0),
+        failsafe=[(_stamp(m), int(m.state), int(m.causes), str(m.reason)) for m in extra['/failsafe/status']],
+        battery=np.array([(_stamp(m), m.voltage, m.current, m.charge) for m in extra['/battery/state']],
+                         dtype=np.float64).reshape(-1, 4),
     )
 
 
@@ -203,7 +223,65 @@ def analyze(bag: Path, params: SharkParameters, settle: float = 10.0) -> dict[st
                              'pectoral_fin_angle_deg': math.degrees(fin), 'enable': enable}
         segments.append(result)
     return {'bag': str(bag), 'duration_s': end - float(data.odom_t[0]), 'segments': segments,
-            '_data': data}
+            'collisions': data.collisions, 'battery': battery_use(data),
+            'failsafe': [{'stamp_s': t, 'state': state, 'causes': causes, 'reason': reason}
+                         for t, state, causes, reason in data.failsafe],
+            'terrain': None if data.terrain is None else json.loads(data.terrain.to_json()), '_data': data}
+
+
+def battery_use(data: BagData) -> dict[str, float] | None:
+    """Energy (J, the trapezoid of voltage x current) and charge (A h) the run took from the battery."""
+    if data.battery.shape[0] < 2:
+        return None
+    t, voltage, current, charge = data.battery.T
+    # BatteryState's current is negative while discharging.
+    power = voltage * np.maximum(-current, 0.0)
+    return {'energy_used_j': float(np.trapezoid(power, t)), 'charge_used_ah': float(charge[0] - charge[-1]),
+            'final_voltage_v': float(voltage[-1])}
+
+
+def terrain_window(spec: TerrainSpec, position: FloatArray) -> tuple[HeightMap, FloatArray, FloatArray, FloatArray]:
+    """The seabed under a path (N, 3, ENU) with a margin: the map, east and north axes (m), depth grid (m)."""
+    hmap = load_terrain(spec)
+    low = position[:, :2].min(axis=0) - TERRAIN_MARGIN_M
+    high = position[:, :2].max(axis=0) + TERRAIN_MARGIN_M
+    step = max(hmap.resolution, float(np.max(high - low)) / 600.0)
+    east = np.arange(low[0], high[0] + step, step)
+    north = np.arange(low[1], high[1] + step, step)
+    grid = hmap.depth_enu(east[None, :], north[:, None])
+    return hmap, east, north, grid
+
+
+def plot_terrain(result: dict[str, Any], path: Path) -> bool:
+    """The path from above over the seabed's depth, and its depth over the seabed under it; False if no terrain."""
+    data: BagData = result['_data']
+    if data.terrain is None:
+        return False
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    hmap, east, north, grid = terrain_window(data.terrain, data.position)
+    fig, (top, side) = plt.subplots(1, 2, figsize=(12, 5), gridspec_kw={'width_ratios': [1.2, 1]})
+    image = top.pcolormesh(east, north, grid, cmap='viridis', shading='auto')
+    fig.colorbar(image, ax=top, label='seabed depth (m)')
+    top.plot(data.position[:, 0], data.position[:, 1], 'w-', lw=1.2, label='path')
+    top.plot(data.position[0, 0], data.position[0, 1], 'wo', ms=5)
+    top.set(xlabel='east (m)', ylabel='north (m)', aspect='equal',
+            title=f'path over the seabed ({data.terrain.kind.value}, {result["collisions"]} collisions)')
+    seabed = hmap.depth_enu(data.position[:, 0], data.position[:, 1])
+    side.fill_between(data.odom_t, seabed, float(np.max(seabed)) + 1.0, color='tan', label='seabed under the CG')
+    side.plot(data.odom_t, -data.position[:, 2], label='depth of the CG')
+    for t, state, _, _ in data.failsafe:
+        side.axvline(t, color='r', lw=0.8, label='failsafe' if state else None)
+    side.invert_yaxis()
+    side.set(xlabel='time (s)', ylabel='depth (m)', title='depth over the seabed')
+    side.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return True
 
 
 def plot_run(result: dict[str, Any], path: Path, params: SharkParameters) -> None:
@@ -289,9 +367,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         for bag in args.bags:
             result = analyze(bag, params, args.settle)
             plot_run(result, args.out / f'{bag.name}.png', params)
+            plot_terrain(result, args.out / f'{bag.name}_terrain.png')
             results.append(result)
             print(f'{bag}: {len(result["segments"])} segments, {result["duration_s"]:.1f} s', flush=True)
-    except BagError as err:
+    except (BagError, TerrainError) as err:
         print(f'shark-analyze: {err}', file=sys.stderr)
         return 2
     swept = plot_sweep(results, args.out / 'sweep.png') if len(results) > 1 else None
