@@ -167,8 +167,8 @@ def real_hour(seconds: float, folder: Path) -> None:
 
     params_file = folder / 'hour_params.yaml'
     document = {'sim_node': {'ros__parameters': {
-        'rate_hz': 1000.0, 'real_time': False, 'seed': 1, 'seabed_depth': 1000.0, 'initial_depth': 150.0,
-        'lockstep': True, 'max_real_time_factor': 0.0}}}
+        'rate_hz': 1000.0, 'real_time': False, 'seed': 1, 'terrain': 'flat', 'seabed_depth': 1000.0,
+        'initial_depth': 150.0, 'lockstep': True, 'max_real_time_factor': 0.0}}}
     params_file.write_text(yaml.safe_dump(document), encoding='utf-8')
     bag = folder / 'hour'
     ros.init(args=['bench-hour'])

@@ -92,8 +92,8 @@ def pitch_flu(q: Any) -> float:
 def write_params(path: Path, **sim: object) -> Path:
     """A node parameter file like config/shark.yaml, with sim_node overrides."""
     document = {
-        '/**/sim_node': {'ros__parameters': {'rate_hz': 1000.0, 'real_time': True, 'seed': 7, 'seabed_depth': 30.0,
-                                         'initial_depth': 10.0, 'joint_state_rate': 50.0, **sim}},
+        '/**/sim_node': {'ros__parameters': {'rate_hz': 1000.0, 'real_time': True, 'seed': 7, 'terrain': 'flat',
+                                         'seabed_depth': 30.0, 'initial_depth': 10.0, 'joint_state_rate': 50.0, **sim}},
         '/**/gait_node': {'ros__parameters': {'enable': False}},
         '/**/barycenter_node': {'ros__parameters': {'initial_position': 0.0}},
     }

@@ -9,7 +9,7 @@ import numpy as np
 from shark_description.parameters import SharkParameters
 from shark_sim import servo
 from shark_sim.model.vehicle import divergence
-from shark_sim.simulation import Simulation, SimulationConfig, Topic
+from shark_sim.simulation import EVENT_TOPICS, Simulation, SimulationConfig, Topic
 
 
 class StepByStep(Simulation):
@@ -26,7 +26,7 @@ class StepByStep(Simulation):
             if self.diverged is not None:
                 return
             for output in self._schedule.due(self.sim_time):
-                self._sample(output, x)
+                x = self._sample(output, x)
             for topic, payload in self._schedule.released(self.sim_time):
                 self._emit(topic, payload)
 
@@ -56,7 +56,7 @@ def _run(params: SharkParameters, kind: type[Simulation]) -> list[tuple[Topic, i
 def test_chunks_publish_the_same_bytes_as_single_steps(params: SharkParameters) -> None:
     reference = _run(params, StepByStep)
     chunked = _run(params, Simulation)
-    assert {topic for topic, _, _ in reference} == set(Topic)
+    assert {topic for topic, _, _ in reference} == set(Topic) - EVENT_TOPICS
     assert len(chunked) == len(reference)
     for i, (want, got) in enumerate(zip(reference, chunked, strict=True)):
         assert got == want, f'message {i} ({want[0]} at step {want[1]}) differs'

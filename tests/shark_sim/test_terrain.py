@@ -36,7 +36,7 @@ def test_the_reef_has_the_stated_scales(reef: HeightMap) -> None:
     bottom = np.quantile(reef.depth, 0.9, axis=1)
     slope = np.polyfit(north, bottom, 1)[0]
     assert math.degrees(math.atan(slope)) == pytest.approx(math.degrees(terrain.REEF_SLOPE), abs=0.3)
-    assert float(np.polyval(np.polyfit(north, bottom, 1), 0.0)) == pytest.approx(8.0, abs=0.3)
+    assert float(np.polyval(np.polyfit(north, bottom, 1), 0.0)) == pytest.approx(TerrainSpec().depth, abs=0.3)
     relief = np.polyval(np.polyfit(north, bottom, 1), north)[:, None] - reef.depth
     top = terrain.SPUR_HEIGHT[1] + terrain.HEAD_MAX_HEIGHT + 4 * terrain.ROUGHNESS_RMS
     assert relief.max() <= top

@@ -54,8 +54,9 @@ def case_params(path: Path) -> Path:
     # Ground truth at five samples per 50 Hz servo frame: at one sample per frame it would always catch
     # the frame's ripple (about 3 % of the yaw rate) at one phase, and the averages would carry that bias.
     document = {
-        'sim_node': {'ros__parameters': {'rate_hz': 1000.0, 'real_time': False, 'seed': 1, 'seabed_depth': SEABED_DEPTH,
-                                         'initial_depth': INITIAL_DEPTH, 'max_real_time_factor': 10.0, 'lockstep': True,
+        'sim_node': {'ros__parameters': {'rate_hz': 1000.0, 'real_time': False, 'seed': 1, 'terrain': 'flat',
+                                         'seabed_depth': SEABED_DEPTH, 'initial_depth': INITIAL_DEPTH,
+                                         'max_real_time_factor': 10.0, 'lockstep': True,
                                          'joint_state_rate': GROUND_TRUTH_RATE}},
     }
     path.write_text(yaml.safe_dump(document), encoding='utf-8')

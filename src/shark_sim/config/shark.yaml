@@ -7,8 +7,17 @@
     rate_hz: 1000.0
     real_time: true
     seed: 1
+    # The seabed: a seeded reef whose mean bottom lies at terrain_depth under the start; flat uses
+    # seabed_depth; a grid file (.npy, .csv, .png, .tif) is the third choice.
+    terrain: reef
+    terrain_seed: 1
+    terrain_depth: 12.0
     seabed_depth: 20.0
     initial_depth: 5.0
+    # The firmware's failsafes (ArduSub's as the model): command_timeout 0 and depth_limit 0 are off.
+    command_timeout: 0.0
+    depth_limit: 0.0
+    battery_low_fraction: 0.2
     joint_state_rate: 50.0
 /**/gait_node:
   ros__parameters:

@@ -60,7 +60,7 @@ class FailsafeConfig:
 
     Attributes:
         command_timeout: s without a command before the failsafe; 0 disables it.
-        depth_limit: m; deeper readings trigger.
+        depth_limit: m; deeper readings trigger (inf: off, as ArduSub's depth fence is by default).
         low_fraction: State of charge (0 to 1) below which the battery is low; 0 disables it.
         surfacing_frequency: Tail-beat frequency while surfacing, Hz.
         fin_angle: Both fins while surfacing, rad (negative: leading edge up, the shark climbs).
@@ -70,7 +70,7 @@ class FailsafeConfig:
     """
 
     command_timeout: float = 0.0
-    depth_limit: float = 25.0
+    depth_limit: float = math.inf
     low_fraction: float = 0.2
     surfacing_frequency: float = 1.0
     fin_angle: float = -math.radians(15.0)

@@ -27,6 +27,7 @@ FloatArray = NDArray[np.float64]
 # Geomagnetic field in NED, T: about 48 uT total at 60 deg inclination, no declination
 # (a mid-latitude figure; the IGRF varies from 25 to 65 uT over the globe).
 EARTH_FIELD_NED = np.array([24e-6, 0.0, 41.6e-6])
+BEAM_RINGS = 4  # rings of rays sampling the echo sounder's beam (:func:`beam_rays`)
 
 
 def _quantize(value: FloatArray, step: float) -> FloatArray:
@@ -184,15 +185,17 @@ class SensorSuite:
 
 
 def beam_rays(beam_width: float) -> FloatArray:
-    """Unit rays (25, 3), body FRD, that sample a conical beam about body +z (down).
+    """Unit rays (61, 3), body FRD, that sample a conical beam about body +z (down).
 
-    The axis, 8 rays at a quarter of the width from it and 16 on its edge: the edge
-    ring is what finds the nearest point of a tilted seabed, and 16 of them leave
-    at most 0.2 % of range between the nearest ray and the true nearest edge point
-    over a flat bottom at 20 deg tilt (a 30 deg beam).
+    The axis and four rings out to the beam's edge, 6, 12, 18 and 24 rays: no point of
+    the cone is more than about 2 deg from a ray (for a 30 deg beam), which over the
+    reef's bottom and coral heads keeps the shortest ray within a few millimetres
+    per metre of the nearest echo anywhere in the cone.
     """
     rays = [np.array([0.0, 0.0, 1.0])]
-    for off_axis, count in ((beam_width / 4.0, 8), (beam_width / 2.0, 16)):
+    for ring in range(1, BEAM_RINGS + 1):
+        off_axis = beam_width / 2.0 * ring / BEAM_RINGS
+        count = 6 * ring
         for k in range(count):
             azimuth = 2.0 * math.pi * k / count
             rays.append(np.array([math.sin(off_axis) * math.cos(azimuth), math.sin(off_axis) * math.sin(azimuth),

@@ -5,6 +5,14 @@ publishing ``/clock`` for nodes with ``use_sim_time``. Subscribes to the tail an
 fin setpoints (sensor_msgs/JointState) and the barycenter weight's state;
 publishes the STM32 sensor suite, joint states, ground-truth odometry and tf.
 All ROS output is REP-103 (ENU world ``odom``, FLU body ``base_link``).
+
+The seabed is the ``terrain`` parameter's (a seeded reef by default), latched on
+``sim/terrain`` as the JSON spec that rebuilds it; collisions with it are counted
+on ``sim/collisions``. The robot's firmware runs here as on its STM32: it watches
+``gait/command`` and ``barycenter/command`` (the command watchdog), the depth
+meter and the battery (``battery/state``, sensor_msgs/BatteryState at 1 Hz), and
+on a failsafe surfaces the robot itself, said once on /rosout and on
+``failsafe/status`` (shark_interfaces/FailsafeStatus, latched).
 """
 
 from __future__ import annotations
@@ -28,13 +36,17 @@ from shark_backend import (
     run_node,
 )
 from shark_backend.counting import PublishCounts
+from shark_control.commands import COMMAND_QOS
 from shark_description.joints import FIN_JOINTS, TAIL_JOINTS
 from shark_description.parameters import ROBOT_PARAMETERS_DESCRIPTION, SharkParameters, load_parameter_string
 from shark_sim import servo
+from shark_sim.failsafe import FailsafeConfig
 from shark_sim.outputs import Clock
 from shark_sim.pacing import LockstepGate, Pacing
 from shark_sim.setpoints import servo_setpoint, weight_position
 from shark_sim.simulation import Simulation, SimulationConfig, Topic
+from shark_sim.status import count_message
+from shark_sim.terrain import TerrainError, TerrainSpec
 
 Imu = message('sensor_msgs/msg/Imu')
 MagneticField = message('sensor_msgs/msg/MagneticField')
@@ -47,6 +59,14 @@ TFMessage = message('tf2_msgs/msg/TFMessage')
 ClockMsg = message('rosgraph_msgs/msg/Clock')
 Duration = message('builtin_interfaces/msg/Duration')
 BarycenterState = message('shark_interfaces/msg/BarycenterState')
+BatteryState = message('sensor_msgs/msg/BatteryState')
+FailsafeStatus = message('shark_interfaces/msg/FailsafeStatus')
+UInt32 = message('std_msgs/msg/UInt32')
+String = message('std_msgs/msg/String')
+GaitCommand = message('shark_interfaces/msg/GaitCommand')
+BarycenterCommand = message('shark_interfaces/msg/BarycenterCommand')
+# The last state of what changes rarely reaches a late subscriber (a recorder, a tool).
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 _NS = 1_000_000_000
 # Each simulator topic: its ROS name, type and QoS (REP-2003: sensor data best effort; state reliable).
@@ -59,6 +79,9 @@ _TOPICS = {
     Topic.JOINT_STATES: ('joint_states', JointState, 10),
     Topic.ODOMETRY: ('odom', OdometryMsg, 10),
     Topic.TF: ('/tf', TFMessage, 100),
+    Topic.BATTERY: ('battery/state', BatteryState, 10),
+    Topic.FAILSAFE: ('failsafe/status', FailsafeStatus, LATCHED),
+    Topic.COLLISIONS: ('sim/collisions', UInt32, LATCHED),
 }
 
 
@@ -101,12 +124,16 @@ class SimNode(PublishCounts, Node):
         self._clock_pub = None if real_time else self.create_counted_publisher(
             ClockMsg, '/clock', QoSProfile(depth=1, reliability=qos_profile_sensor_data.reliability))
         self._clock_message = Clock()
-        self._simulation = Simulation(self._params, SimulationConfig(
-            dt=dt, seed=int(self.get_parameter('seed').value),
-            seabed_depth=float(self.get_parameter('seabed_depth').value),
-            initial_depth=float(self.get_parameter('initial_depth').value),
-            joint_state_rate=float(self.get_parameter('joint_state_rate').value)), self._emit, start_ns)
+        self._simulation = Simulation(self._params, self._config(dt), self._emit, start_ns,
+                                      notify=self.get_logger().warning)
         self._diverged_logged = False
+        self._terrain_pub = self.create_counted_publisher(String, 'sim/terrain', LATCHED)
+        self._terrain_pub.publish(self._simulation.terrain_message())
+        self._publishers[Topic.FAILSAFE].publish(self._simulation.failsafe_status())
+        self._publishers[Topic.COLLISIONS].publish(count_message(0))
+        # The firmware's command watchdog: any command from the autopilot or the mission counts.
+        self.create_subscription(GaitCommand, 'gait/command', self._on_command, COMMAND_QOS)
+        self.create_subscription(BarycenterCommand, 'barycenter/command', self._on_command, COMMAND_QOS)
 
         self._age_pub = self.create_publisher(Duration, '~/setpoint_age', 100) if self.get_parameter(
             'publish_setpoint_age').value else None
@@ -123,9 +150,37 @@ class SimNode(PublishCounts, Node):
             self.create_timer(self._lockstep_timeout / 4, self._lockstep_watchdog)
             self._waiting_logged = False
             self._graph_seen_at: float | None = None  # wall time every input was first seen with a publisher
+        terrain = self._simulation.terrain
         self.get_logger().info(
             f'simulating at {1 / dt:g} Hz, {"paced to the wall clock" if real_time else "free-running"}, '
-            f'seabed at {float(self.get_parameter("seabed_depth").value):g} m')
+            f'seabed {terrain.kind.value} (shallowest {self._simulation.seabed.shallowest:.2f} m, '
+            f'{self._simulation.seabed.depth_ned(0.0, 0.0):.2f} m under the start)')
+
+    def _config(self, dt: float) -> SimulationConfig:
+        """The simulation's settings from the parameters; a terrain that cannot be built stops the node."""
+        value = self.get_parameter
+        try:
+            terrain = TerrainSpec.from_parameter(
+                str(value('terrain').value), seed=int(value('terrain_seed').value),
+                depth=float(value('terrain_depth').value), seabed_depth=float(value('seabed_depth').value),
+                resolution=float(value('terrain_resolution').value),
+                height_range=float(value('terrain_height_range').value))
+        except TerrainError as err:
+            self.get_logger().error(str(err))
+            raise
+        capacity = float(value('battery_capacity').value)
+        return SimulationConfig(
+            dt=dt, seed=int(value('seed').value), seabed_depth=float(value('seabed_depth').value),
+            initial_depth=float(value('initial_depth').value),
+            joint_state_rate=float(value('joint_state_rate').value), terrain=terrain,
+            failsafe=FailsafeConfig(command_timeout=float(value('command_timeout').value),
+                                    depth_limit=float(value('depth_limit').value) or float('inf'),
+                                    low_fraction=float(value('battery_low_fraction').value),
+                                    surfacing_frequency=float(value('failsafe_frequency').value)),
+            battery_capacity=capacity * 3600.0 if capacity > 0.0 else None,
+            battery_initial_fraction=float(value('battery_initial_charge').value),
+            setpoint_timeout=float(value('setpoint_timeout').value))
+
 
     def _declare_parameters(self) -> None:
         self.declare_parameter('rate_hz', 1000.0, _range(100.0, 10000.0, 'integration rate, Hz'))
@@ -133,7 +188,32 @@ class SimNode(PublishCounts, Node):
             description='pace to the wall clock; false free-runs and publishes /clock'))
         self.declare_parameter('seed', 1, ParameterDescriptor(
             description='sensor noise seed', integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)]))
-        self.declare_parameter('seabed_depth', 20.0, _range(0.5, 1000.0, 'flat seabed depth, m'))
+        self.declare_parameter('seabed_depth', 20.0, _range(0.5, 1000.0, 'flat seabed depth, m (terrain flat)'))
+        self.declare_parameter('terrain', 'reef', ParameterDescriptor(
+            description='the seabed: reef (a seeded procedural reef), flat (at seabed_depth), or a grid file: '
+            '.npy/.csv (elevation m, up positive, first row north), .tif (GeoTIFF elevation, its cell size), '
+            '.png (grey heightmap: black at terrain_depth, white terrain_height_range m above)'))
+        self.declare_parameter('terrain_seed', 1, ParameterDescriptor(
+            description='the reef\'s seed', integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)]))
+        self.declare_parameter('terrain_depth', 12.0, _range(
+            0.5, 1000.0, 'reef: the mean bottom\'s depth at the origin, m; image heightmap: depth of black, m'))
+        self.declare_parameter('terrain_resolution', 0.5, _range(0.01, 100.0, 'cell size of .npy/.csv/.png grids, m'))
+        self.declare_parameter('terrain_height_range', 3.0, _range(
+            0.0, 1000.0, 'image heightmap: height of white above black, m'))
+        self.declare_parameter('command_timeout', 0.0, _range(
+            0.0, 3600.0, 'firmware failsafe: surface after this long without gait/command or barycenter/command '
+            '(after the first), s; 0 off (an open-loop mission sends commands seconds apart)'))
+        self.declare_parameter('depth_limit', 0.0, _range(
+            0.0, 1000.0, 'firmware failsafe: surface when the depth meter reads deeper, m; 0 off'))
+        self.declare_parameter('battery_low_fraction', 0.2, _range(
+            0.0, 1.0, 'firmware failsafe: surface below this state of charge; 0 off'))
+        self.declare_parameter('failsafe_frequency', 1.0, _range(
+            0.1, 1.2, 'firmware failsafe: tail-beat frequency while surfacing, Hz'))
+        self.declare_parameter('battery_capacity', 0.0, _range(
+            0.0, 1000.0, 'battery capacity, A h; 0 for the robot description\'s'))
+        self.declare_parameter('battery_initial_charge', 1.0, _range(0.0, 1.0, 'state of charge at start, 0 to 1'))
+        self.declare_parameter('setpoint_timeout', 0.5, _range(
+            0.02, 60.0, 'sim seconds without a tail or fin setpoint before saying that they stopped'))
         self.declare_parameter('initial_depth', 2.0, _range(0.0, 1000.0, 'start depth of the CG, m'))
         self.declare_parameter('duration', 0.0, _range(0.0, 1e7, 'stop after this much sim time, s (0: never)'))
         self.declare_parameter('max_real_time_factor', 0.0, _range(
@@ -192,8 +272,11 @@ class SimNode(PublishCounts, Node):
         if reason is not None:
             self.get_logger().warning(f'barycenter/state rejected: {reason}')
             return
-        self._simulation.set_weight(float(msg.position))
+        self._simulation.set_weight(float(msg.position), bool(msg.moving))
         self._note_input('weight', msg)
+
+    def _on_command(self, _msg: Any) -> None:
+        self._simulation.note_command()
 
     def _note_input(self, name: str, msg: Any) -> None:
         """Lockstep: the input ``name`` is in for the sim time of its stamp; resume if that was awaited."""

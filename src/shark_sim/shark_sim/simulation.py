@@ -6,12 +6,22 @@ events (an output due, a sample's latency over) it advances the model in one
 compiled chunk, so the node's 1 kHz physics costs no Python per step. Each
 output goes to the ``emit`` callback as (:class:`Topic`, payload bytes), in ROS
 frames, stamped at measurement, released after its part's latency.
+
+After each chunk the hull is kept out of the seabed (:mod:`shark_sim.contact`), the
+battery is drained by that chunk's loads (:mod:`shark_sim.battery`), and setpoints
+that stopped coming are noticed. The robot's firmware runs here too
+(:mod:`shark_sim.failsafe`), as the STM32 would: it watches the depth meter's
+readings, the battery and the command stream, and while a failsafe holds it
+drives the servos and the weight itself, ignoring the controllers' setpoints.
+What a person should hear (a failsafe, a collision, setpoints that stopped) goes
+to the ``notify`` callback, once.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
@@ -20,13 +30,18 @@ from numpy.typing import NDArray
 from shark_description.joints import FIN_JOINTS, TAIL_JOINTS, WEIGHT_JOINT
 from shark_description.parameters import SharkParameters
 from shark_description.urdf import default_urdf_file
-from shark_sim import servo
+from shark_sim import failsafe, servo
+from shark_sim.battery import LipoPack, electrical_power, tail_joint_torques
+from shark_sim.contact import ContactLog, hull_points, resolve
+from shark_sim.failsafe import FailsafeConfig, Monitor, SurfacingDrive
 from shark_sim.joint_tree import JointTree
 from shark_sim.model import dynamics as dyn
 from shark_sim.model.vehicle import Vehicle, divergence, diverging
 from shark_sim.outputs import Odometry, SensorMessages
 from shark_sim.schedule import OutputSchedule
 from shark_sim.sensors import SensorSuite
+from shark_sim.status import BatteryMessage, count_message, failsafe_message, text_message
+from shark_sim.terrain import HeightMap, TerrainKind, TerrainSpec, load_terrain
 
 FloatArray = NDArray[np.float64]
 _NS = 1_000_000_000
@@ -43,6 +58,9 @@ class Topic(Enum):
     JOINT_STATES = 'joint_states'
     ODOMETRY = 'odometry'
     TF = 'tf'
+    BATTERY = 'battery'
+    FAILSAFE = 'failsafe'
+    COLLISIONS = 'collisions'
 
 
 class _Output(Enum):
@@ -52,20 +70,51 @@ class _Output(Enum):
     DEPTH = 'depth'
     ALTITUDE = 'altitude'
     GROUND_TRUTH = 'ground_truth'  # joint_states, odometry and tf
+    BATTERY = 'battery'
+    FIRMWARE = 'firmware'  # the firmware's servo frame: battery drain, the failsafe's drive
+    CONTACT = 'contact'  # the hull against the seabed, before the step's samples see the state
+
+
+BATTERY_RATE = 1.0  # Hz of sensor_msgs/BatteryState, a fuel gauge's usual report
+# Hz of the seabed contact check: at 1 m/s the hull gets at most 1 cm into the seabed before it is lifted out.
+CONTACT_RATE = 100.0
+# Published only when something happens (a failsafe changes, a collision): a quiet run has none of them.
+EVENT_TOPICS = frozenset({Topic.FAILSAFE, Topic.COLLISIONS})
 
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    """The run's settings: integration step (s), noise seed, seabed and start depth (m), ground-truth rate (Hz)."""
+    """The run's settings.
+
+    Attributes:
+        dt: Integration step, s.
+        seed: Sensor noise seed.
+        seabed_depth: Depth of the flat seabed used when ``terrain`` is None, m.
+        initial_depth: Start depth of the CG, m.
+        joint_state_rate: joint_states, odometry and tf rate, Hz.
+        terrain: The seabed; None for a flat one at ``seabed_depth``.
+        failsafe: The firmware's failsafe thresholds and surfacing configuration.
+        battery_capacity: The pack's capacity, C; None for the robot's rated one.
+        battery_initial_fraction: State of charge at the start, 0 to 1.
+        setpoint_timeout: Sim seconds without a tail or fin setpoint before the simulator says they stopped.
+
+    """
 
     dt: float = 0.001
     seed: int = 1
     seabed_depth: float = 20.0
     initial_depth: float = 2.0
     joint_state_rate: float = 50.0
+    terrain: TerrainSpec | None = None
+    failsafe: FailsafeConfig = field(default_factory=FailsafeConfig)
+    battery_capacity: float | None = None
+    battery_initial_fraction: float = 1.0
+    setpoint_timeout: float = 0.5
 
 
 Emit = Callable[[Topic, bytes], None]
+Notify = Callable[[str], None]
+_GROUPS = {'tail': servo.TAIL, 'fins': servo.FINS}
 
 
 class Simulation:
@@ -77,11 +126,12 @@ class Simulation:
         emit: Receives each message as it is due: its topic and CDR payload.
         start_ns: ROS time of sim time 0, ns (0 on sim time; the wall clock's now when paced).
         state: Initial [eta, nu] (12,); at rest at ``config.initial_depth`` when omitted.
+        notify: Receives what the robot or the simulator would say once (a failsafe, a collision).
 
     """
 
     def __init__(self, params: SharkParameters, config: SimulationConfig, emit: Emit, start_ns: int = 0,
-                 state: FloatArray | None = None) -> None:
+                 state: FloatArray | None = None, notify: Notify | None = None) -> None:
         self._params = params
         self._config = config
         self._dt = config.dt
@@ -95,15 +145,33 @@ class Simulation:
         self._servos = servo.at_rest(servo.N_BANK)
         self._servo_limits = servo.bank_limits(params)
         self._weight = 0.0
+        self._weight_moving = False
         self._steps = 0
         self.diverged: str | None = None  # why stepping stopped, once the state left the physical
+        self._notify: Notify = notify if notify is not None else (lambda _text: None)
+        self.terrain = config.terrain or TerrainSpec(kind=TerrainKind.FLAT, seabed_depth=config.seabed_depth)
+        self.seabed = load_terrain(self.terrain)
+        # A flat seabed keeps the echo sounder's exact geometry; a height map is ranged along its beam.
+        self._echo_seabed: float | HeightMap = (self.terrain.seabed_depth if self.terrain.kind is TerrainKind.FLAT
+                                                else self.seabed)
+        self._hull = hull_points(params)
+        self.contacts = ContactLog()
+        self.pack = LipoPack(params.battery, config.battery_capacity, config.battery_initial_fraction)
+        self._battery_message = BatteryMessage(params, self.pack.capacity)
+        self.monitor = Monitor()
+        self._drive: SurfacingDrive | None = None
+        self._depth_reading = math.nan  # the depth meter's latest, m: what the firmware sees
+        self._arrivals: dict[str, float | None] = dict.fromkeys(_GROUPS)
+        self._stale: set[str] = set()
         self._sensor_messages = SensorMessages(params, self._sensors)
         self._joint_tree = JointTree(default_urdf_file(), TAIL_JOINTS + FIN_JOINTS + (WEIGHT_JOINT,))
         self._odometry = Odometry()
         self._schedule: OutputSchedule[_Output, tuple[Topic, bytes]] = OutputSchedule(self._dt)
-        for output, rate in ((_Output.IMU, params.imu.rate), (_Output.DEPTH, params.depth_sensor.rate),
+        for output, rate in ((_Output.CONTACT, CONTACT_RATE), (_Output.IMU, params.imu.rate),
+                             (_Output.DEPTH, params.depth_sensor.rate),
                              (_Output.ALTITUDE, params.altimeter.rate),
-                             (_Output.GROUND_TRUTH, config.joint_state_rate)):
+                             (_Output.GROUND_TRUTH, config.joint_state_rate), (_Output.BATTERY, BATTERY_RATE),
+                             (_Output.FIRMWARE, params.joint_servo.update_rate)):
             self._schedule.add(output, 1.0 / rate)
         # Compile (or load) every kernel the outputs use now, on throwaway copies: inside the first chunk a
         # compile would stall the node's first callback for seconds (and a signal with it).
@@ -135,7 +203,7 @@ class Simulation:
 
     @property
     def servos(self) -> FloatArray:
-        """A copy of the servo bank (N_BANK, 5): angle, rate, acceleration, target, target rate."""
+        """A copy of the servo bank (N_BANK, servo.N_COLUMNS): angle, rate, acceleration, target, target rate, age."""
         return self._servos.copy()
 
     @property
@@ -144,12 +212,35 @@ class Simulation:
         return self._weight
 
     def set_setpoint(self, rows: slice, position: FloatArray, velocity: FloatArray) -> None:
-        """New setpoints for the servo ``rows`` (:data:`servo.TAIL` or :data:`servo.FINS`): rad and rad/s."""
-        self._servos = servo.with_setpoint(self._servos, rows, position, velocity)
+        """New setpoints for the servo ``rows`` (:data:`servo.TAIL` or :data:`servo.FINS`): rad and rad/s.
 
-    def set_weight(self, position: float) -> None:
-        """The movable weight's position from the barycenter device's state, m."""
-        self._weight = position
+        While a failsafe holds, the firmware drives the servos and the setpoint is only noted.
+        """
+        group = 'tail' if rows == servo.TAIL else 'fins'
+        self._arrivals[group] = self.sim_time
+        if group in self._stale:
+            self._stale.discard(group)
+            self._notify(f'{group}/setpoint: setpoints arrive again at t = {self.sim_time:.3f} s')
+        if not self.monitor.active:
+            self._servos = servo.with_setpoint(self._servos, rows, position, velocity)
+
+    def set_weight(self, position: float, moving: bool = False) -> None:
+        """The movable weight's position (m) from the barycenter device's state, and whether it moves."""
+        if not self.monitor.active:
+            self._weight = position
+            self._weight_moving = moving
+
+    def note_command(self) -> None:
+        """A command (gait or weight) from the autopilot or the mission arrived now: the firmware's watchdog."""
+        self.monitor = failsafe.commanded(self.monitor, self.sim_time)
+
+    def terrain_message(self) -> bytes:
+        """std_msgs/String: the seabed's spec as JSON, what a bag needs to redraw it."""
+        return text_message(self.terrain.to_json())
+
+    def failsafe_status(self, reason: str = 'failsafe: none triggered') -> bytes:
+        """shark_interfaces/FailsafeStatus now."""
+        return failsafe_message(self.stamp_ns, self.monitor, reason)
 
     def static_tf(self) -> bytes:
         """/tf_static of the URDF's fixed joints, stamped now."""
@@ -171,16 +262,67 @@ class Simulation:
                 self.diverged = divergence(x)
                 return
             for output in self._schedule.due(self.sim_time):
-                self._sample(output, x)
+                x = self._sample(output, x)
             for topic, payload in self._schedule.released(self.sim_time):
                 self._emit(topic, payload)
+
+    def _contact(self, x: FloatArray) -> FloatArray:
+        """Keep the hull out of the seabed; a new collision is said once and counted. The corrected state."""
+        corrected, contact = resolve(x, self._hull, self.seabed)
+        if contact is None:
+            self.contacts.note(self.sim_time, touching=False)
+            return x
+        self._vehicle.place(corrected)
+        if self.contacts.note(self.sim_time, touching=True):
+            self._notify(f'collision {self.contacts.collisions} with the seabed at t = {self.sim_time:.3f} s: north '
+                         f'{contact.point[0]:.2f} m, east {contact.point[1]:.2f} m, depth {contact.point[2]:.2f} m '
+                         f'({100 * contact.penetration:.1f} cm in before the correction)')
+            self._emit(Topic.COLLISIONS, count_message(self.contacts.collisions))
+        return corrected
+
+    def _firmware_frame(self) -> None:
+        """The firmware's servo frame: the battery's drain over it, setpoints that stopped, and while a failsafe
+        holds, the drive's gait, fins and weight to the actuators."""
+        frame = 1.0 / self._params.joint_servo.update_rate
+        tail = self._servos[servo.TAIL]
+        torques = tail_joint_torques(self._params, self._params.tail.link_length, self._tail_kinematics())
+        self.pack.draw(electrical_power(self._params.electrical, torques, tail[:, servo.S_RATE],
+                                        self._weight_moving), frame)
+        for group, arrival in self._arrivals.items():
+            if (arrival is not None and group not in self._stale
+                    and self.sim_time - arrival > self._config.setpoint_timeout):
+                self._stale.add(group)
+                self._notify(f'{group}/setpoint: none since t = {arrival:.3f} s; the servos hold where the last '
+                             'one took them')
+        if self._drive is None:
+            return
+        position, velocity = self._drive.tail(self.monitor.mode, frame)
+        self._servos = servo.with_setpoint(self._servos, servo.TAIL, position, velocity)
+        self._servos = servo.with_setpoint(self._servos, servo.FINS, self._drive.fins, np.zeros(2))
+        self._weight, self._weight_moving = self._drive.weight(frame)
+
+    def _check_failsafe(self) -> None:
+        """The firmware's checks on each depth reading: command watchdog, depth limit, battery."""
+        update = failsafe.step(self.monitor, self._config.failsafe, self.sim_time, self._depth_reading,
+                               self.pack.fraction)
+        if update.monitor.active and self._drive is None:
+            self._drive = SurfacingDrive(self._params, self._config.failsafe,
+                                         self._servos[servo.TAIL, servo.S_TARGET].copy(), self._weight)
+        self.monitor = update.monitor
+        for text in update.reports:
+            self._notify(text)
+        if update.changed:
+            self._emit(Topic.FAILSAFE, failsafe_message(self.stamp_ns, self.monitor, '; '.join(update.reports)))
 
     def _step_chunk(self, steps: int) -> int:
         """``steps`` steps of servos and vehicle, in one compiled call; the steps taken (fewer on divergence)."""
         return self._vehicle.advance(self._servos, self._servo_limits, self._weight, self._dt, steps)
 
-    def _sample(self, output: _Output, x: FloatArray) -> None:
+    def _sample(self, output: _Output, x: FloatArray) -> FloatArray:
+        """Take the output's sample of state ``x``; the state the step's later outputs see (a contact moves it)."""
         stamp = self.stamp_ns
+        if output is _Output.CONTACT:
+            return self._contact(x)
         if output is _Output.IMU:
             nu_dot = self._vehicle.nu_dot(self._tail_kinematics(), self._servos[servo.FINS, servo.S_ANGLE],
                                           self._weight)
@@ -188,11 +330,17 @@ class Simulation:
             self._hold(self._params.imu.latency, (Topic.IMU, imu), (Topic.MAGNETIC_FIELD, mag))
         elif output is _Output.DEPTH:
             pressure = self._sensors.pressure(x)
-            fluid, pose = self._sensor_messages.depth(stamp, pressure, self._sensors.depth_from_pressure(pressure))
+            self._depth_reading = self._sensors.depth_from_pressure(pressure)
+            fluid, pose = self._sensor_messages.depth(stamp, pressure, self._depth_reading)
             self._hold(self._params.depth_sensor.latency, (Topic.FLUID_PRESSURE, fluid), (Topic.DEPTH, pose))
+            self._check_failsafe()
         elif output is _Output.ALTITUDE:
-            echo = self._sensor_messages.range(stamp, self._sensors.altitude(x, self._config.seabed_depth))
+            echo = self._sensor_messages.range(stamp, self._sensors.altitude(x, self._echo_seabed))
             self._hold(self._params.altimeter.latency, (Topic.RANGE, echo))
+        elif output is _Output.BATTERY:
+            self._emit(Topic.BATTERY, self._battery_message.message(stamp, self.pack.reading()))
+        elif output is _Output.FIRMWARE:
+            self._firmware_frame()
         else:
             positions = np.append(self._servos[:, servo.S_ANGLE], self._weight)
             rates = np.append(self._servos[:, servo.S_RATE], 0.0)
@@ -200,6 +348,7 @@ class Simulation:
             position, quaternion = self._odometry.pose(x)
             self._emit(Topic.ODOMETRY, self._odometry.message(stamp, x, position, quaternion))
             self._emit(Topic.TF, self._joint_tree.tf(stamp, position, quaternion, positions))
+        return x
 
     def _hold(self, latency: float, *messages: tuple[Topic, bytes]) -> None:
         """Release ``messages`` (stamped at measurement) once the part's latency (s) of sim time has passed."""

@@ -33,6 +33,7 @@ from enum import Enum
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 from PIL import Image, TiffImagePlugin
 
@@ -40,7 +41,6 @@ FloatArray = NDArray[np.float64]
 
 # TIFF tag of the GeoTIFF cell size (ScaleX, ScaleY, ScaleZ), GeoTIFF 1.0 specification section 2.6.1.
 MODEL_PIXEL_SCALE_TAG = 33550
-_MARCH_BLOCK = 64  # samples per ray and pass of the march
 MIN_DEPTH = 0.3  # m: a reef crest stays this far under the surface (the robot surveys below it)
 
 
@@ -73,14 +73,14 @@ class TerrainSpec:
 
     kind: TerrainKind = TerrainKind.REEF
     seed: int = 1
-    depth: float = 8.0
+    depth: float = 12.0
     seabed_depth: float = 20.0
     file: str = ''
     resolution: float = 0.5
     height_range: float = 3.0
 
     @classmethod
-    def from_parameter(cls, terrain: str, *, seed: int = 1, depth: float = 8.0, seabed_depth: float = 20.0,
+    def from_parameter(cls, terrain: str, *, seed: int = 1, depth: float = 12.0, seabed_depth: float = 20.0,
                        resolution: float = 0.5, height_range: float = 3.0) -> TerrainSpec:
         """The spec of the simulator's ``terrain`` parameter: ``reef``, ``flat`` or a file path."""
         text = terrain.strip()
@@ -197,67 +197,82 @@ class HeightMap:
         """Distance (m) along each unit ray (k, 3), NED, from ``origin`` (3,) to the seabed; inf if none within
         ``max_range``; 0 for an origin in the seabed.
 
-        Marches in steps of a fifth of a cell (at most 5 cm), from where a ray could
-        first reach the shallowest point of the map, in blocks until every ray has
-        crossed; then refines each first crossing by regula falsi: the error is far
-        below a centimetre wherever the seabed is smooth at the cell scale.
+        Marches each ray in steps of a fifth of a cell (at most 5 cm), from where it
+        could first reach the shallowest point of the map, to its first sample at or
+        below the seabed; then refines that crossing by regula falsi: the error is far
+        below a centimetre wherever the seabed is smooth at the cell scale. Compiled:
+        the echo sounder casts its beam's rays ten times a second.
         """
-        origin = np.asarray(origin, dtype=np.float64)
-        dirs = np.asarray(directions, dtype=np.float64)
-        out = np.full(dirs.shape[0], math.inf)
-        if origin[2] >= float(self.depth_ned(origin[0], origin[1])):
-            return np.zeros(dirs.shape[0])
-        step = min(self.resolution / 5.0, 0.05)
-        down = dirs[:, 2]
-        # Above the shallowest point a ray that does not descend meets nothing; one that does, nothing
-        # before it reaches that depth.
-        above = origin[2] < self.shallowest
-        live = ~(above & (down <= 0.0))
-        start = np.where(above & (down > 0.0), np.maximum(0.0, (self.shallowest - origin[2]) / np.where(
-            down > 0.0, down, 1.0) - step), 0.0)
-        live &= start <= max_range
-        block = np.arange(_MARCH_BLOCK) * step
-        offset = 0.0
-        while live.any() and offset <= max_range:
-            rays = np.flatnonzero(live)
-            s = start[rays, None] + offset + block[None, :]
-            points = origin + s[..., None] * dirs[rays, None, :]
-            gap = self.depth_ned(points[..., 0], points[..., 1]) - points[..., 2]
-            crossed = gap <= 0.0
-            for row, ray in enumerate(rays):
-                hits = np.flatnonzero(crossed[row])
-                if hits.size == 0:
-                    continue
-                first = int(hits[0])
-                if first == 0:
-                    out[ray] = s[row, 0] if offset == 0.0 else self._refine(
-                        origin, dirs[ray], s[row, 0] - step, self._gap(origin, dirs[ray], s[row, 0] - step),
-                        s[row, 0], gap[row, 0])
-                else:
-                    out[ray] = self._refine(origin, dirs[ray], s[row, first - 1], gap[row, first - 1],
-                                            s[row, first], gap[row, first])
-                live[ray] = False
-            offset += _MARCH_BLOCK * step
-        out[out > max_range] = math.inf
+        origin = np.ascontiguousarray(origin, dtype=np.float64)
+        dirs = np.ascontiguousarray(directions, dtype=np.float64)
+        out = np.empty(dirs.shape[0])
+        _march(self.depth, self.north0, self.east0, self.resolution, self.shallowest, origin, dirs,
+               float(max_range), min(self.resolution / 5.0, 0.05), out)
         return out
 
-    def _gap(self, origin: FloatArray, direction: FloatArray, s: float) -> float:
-        point = origin + s * direction
-        return float(self.depth_ned(point[0], point[1])) - float(point[2])
 
-    def _refine(self, origin: FloatArray, direction: FloatArray, s0: float, g0: float, s1: float,
-                g1: float) -> float:
-        """The crossing between ``s0`` (above the seabed, gap g0 > 0) and ``s1`` (g1 <= 0): regula falsi."""
+@njit(cache=True, nogil=True)
+def _bilinear(grid: FloatArray, north0: float, east0: float, resolution: float, north: float, east: float) -> float:
+    """HeightMap.depth_ned at one point."""
+    rows, cols = grid.shape
+    fi = min(max((north - north0) / resolution, 0.0), rows - 1.0)
+    fj = min(max((east - east0) / resolution, 0.0), cols - 1.0)
+    i = min(int(fi), rows - 2)
+    j = min(int(fj), cols - 2)
+    ti, tj = fi - i, fj - j
+    west: float = grid[i, j] + (grid[i + 1, j] - grid[i, j]) * ti
+    east_side: float = grid[i, j + 1] + (grid[i + 1, j + 1] - grid[i, j + 1]) * ti
+    return float(west + (east_side - west) * tj)
+
+
+@njit(cache=True, nogil=True)
+def _gap(grid: FloatArray, north0: float, east0: float, resolution: float, origin: FloatArray,
+         direction: FloatArray, s: float) -> float:
+    """Seabed depth minus the depth of the ray's point at distance ``s``: positive above the seabed."""
+    point_depth: float = origin[2] + s * direction[2]
+    return _bilinear(grid, north0, east0, resolution, origin[0] + s * direction[0],
+                     origin[1] + s * direction[1]) - point_depth
+
+
+@njit(cache=True, nogil=True)
+def _march(grid: FloatArray, north0: float, east0: float, resolution: float, shallowest: float, origin: FloatArray,
+           dirs: FloatArray, max_range: float, step: float, out: FloatArray) -> None:
+    """HeightMap.ray_ranges into ``out`` (k,)."""
+    if _gap(grid, north0, east0, resolution, origin, dirs[0], 0.0) <= 0.0:
+        out[:] = 0.0  # the transducer is in the seabed
+        return
+    for k in range(dirs.shape[0]):
+        direction = dirs[k]
+        out[k] = math.inf
+        start = 0.0
+        if origin[2] < shallowest:
+            # Above the shallowest point a ray that does not descend meets nothing; one that does, nothing
+            # before it reaches that depth.
+            if direction[2] <= 0.0:
+                continue
+            start = max(0.0, (shallowest - origin[2]) / direction[2] - step)
+        s0 = start
+        g0 = _gap(grid, north0, east0, resolution, origin, direction, s0)
+        s1 = s0
+        g1 = g0
+        while s0 <= max_range:
+            s1 = s0 + step
+            g1 = _gap(grid, north0, east0, resolution, origin, direction, s1)
+            if g1 <= 0.0:
+                break
+            s0, g0 = s1, g1
+        if g1 > 0.0:
+            continue
         for _ in range(8):
             s = s0 + g0 * (s1 - s0) / (g0 - g1)
-            g = self._gap(origin, direction, s)
-            if abs(g) < 1e-6:
-                return s
+            g = _gap(grid, north0, east0, resolution, origin, direction, s)
             if g > 0.0:
                 s0, g0 = s, g
             else:
                 s1, g1 = s, g
-        return s0 + g0 * (s1 - s0) / (g0 - g1)
+        hit = s0 + g0 * (s1 - s0) / (g0 - g1)
+        if hit <= max_range:
+            out[k] = hit
 
 
 # The procedural reef, a fore-reef terrace with spurs and grooves and coral heads. Scales:

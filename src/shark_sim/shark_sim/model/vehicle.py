@@ -168,6 +168,14 @@ class Vehicle:
         """A copy of [eta, nu] (12,): NED position (m), Euler angles (rad), body velocities."""
         return self._x.copy()
 
+    def place(self, state: FloatArray) -> None:
+        """Put the vehicle at ``state`` (12,): the simulator's correction after a contact with the seabed."""
+        x = np.array(state, dtype=np.float64)
+        if x.shape != (dyn.N_STATE,):
+            msg = f'state must have shape ({dyn.N_STATE},), got {x.shape}'
+            raise ValueError(msg)
+        self._x = x
+
     def nu_dot(self, kin: FloatArray, fins: FloatArray, x_w: float) -> FloatArray:
         """Body accelerations (6,) at the current state for these inputs, m/s^2 and rad/s^2."""
         return dyn.nu_dot(self._x, self._prm, np.asarray(kin, dtype=np.float64),
