@@ -59,7 +59,7 @@ def test_the_depth_limit_and_a_low_battery_each_trigger_and_add_their_cause() ->
     monitor, more = run(monitor, np.array([0.2, 0.3, 0.4]), depth=20.0, charge=0.15)
     assert monitor.causes == Cause.DEPTH_LIMIT | Cause.LOW_BATTERY
     assert len(more) == 1
-    assert 'battery at 15.0 %' in more[0][1]
+    assert 'battery at 15.00 %' in more[0][1]
 
 
 def test_the_failsafe_latches_and_ends_at_the_surface() -> None:

@@ -121,7 +121,7 @@ def step(monitor: Monitor, config: FailsafeConfig, t: float, depth: float, charg
         reports.append(f'failsafe: depth {depth:.2f} m beyond the depth limit {config.depth_limit:g} m')
     if charge_fraction < config.low_fraction and not monitor.causes & Cause.LOW_BATTERY:
         new |= Cause.LOW_BATTERY
-        reports.append(f'failsafe: battery at {100 * charge_fraction:.1f} % charge, below the low level '
+        reports.append(f'failsafe: battery at {100 * charge_fraction:.2f} % charge, below the low level '
                        f'{100 * config.low_fraction:g} %')
     causes = monitor.causes | new
     mode = monitor.mode
