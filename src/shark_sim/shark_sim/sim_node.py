@@ -129,8 +129,8 @@ class SimNode(PublishCounts, Node):
         self._diverged_logged = False
         self._terrain_pub = self.create_counted_publisher(String, 'sim/terrain', LATCHED)
         self._terrain_pub.publish(self._simulation.terrain_message())
-        self._publishers[Topic.FAILSAFE].publish(self._simulation.failsafe_status())
-        self._publishers[Topic.COLLISIONS].publish(count_message(0))
+        self._topic_publishers[Topic.FAILSAFE].publish(self._simulation.failsafe_status())
+        self._topic_publishers[Topic.COLLISIONS].publish(count_message(0))
         # The firmware's command watchdog: any command from the autopilot or the mission counts.
         self.create_subscription(GaitCommand, 'gait/command', self._on_command, COMMAND_QOS)
         self.create_subscription(BarycenterCommand, 'barycenter/command', self._on_command, COMMAND_QOS)
