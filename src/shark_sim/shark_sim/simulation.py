@@ -163,6 +163,9 @@ class Simulation:
         self._depth_reading = math.nan  # the depth meter's latest, m: what the firmware sees
         self._arrivals: dict[str, float | None] = dict.fromkeys(_GROUPS)
         self._stale: set[str] = set()
+        # The tail's angles and mean rates at the last firmware frame, rad and rad/s.
+        self._frame_angles = np.zeros(servo.TAIL.stop - servo.TAIL.start)
+        self._frame_rates = np.zeros(servo.TAIL.stop - servo.TAIL.start)
         self._sensor_messages = SensorMessages(params, self._sensors)
         self._joint_tree = JointTree(default_urdf_file(), TAIL_JOINTS + FIN_JOINTS + (WEIGHT_JOINT,))
         self._odometry = Odometry()
@@ -285,9 +288,14 @@ class Simulation:
         holds, the drive's gait, fins and weight to the actuators."""
         frame = 1.0 / self._params.joint_servo.update_rate
         tail = self._servos[servo.TAIL]
-        torques = tail_joint_torques(self._params, self._params.tail.link_length, self._tail_kinematics())
-        self.pack.draw(electrical_power(self._params.electrical, torques, tail[:, servo.S_RATE],
-                                        self._weight_moving), frame)
+        # The joints' mean rate and acceleration over the last frame, from their angles: the servo model's own
+        # rate and acceleration jump at the very step a new setpoint takes over, which is where this samples.
+        angles = tail[:, servo.S_ANGLE].copy()
+        rates = (angles - self._frame_angles) / frame
+        kin = np.concatenate([angles, rates, (rates - self._frame_rates) / frame])
+        self._frame_angles, self._frame_rates = angles, rates
+        torques = tail_joint_torques(self._params, self._params.tail.link_length, kin)
+        self.pack.draw(electrical_power(self._params.electrical, torques, rates, self._weight_moving), frame)
         for group, arrival in self._arrivals.items():
             if (arrival is not None and group not in self._stale
                     and self.sim_time - arrival > self._config.setpoint_timeout):
