@@ -273,8 +273,9 @@ def plot_terrain(result: dict[str, Any], path: Path) -> bool:
     seabed = hmap.depth_enu(data.position[:, 0], data.position[:, 1])
     side.fill_between(data.odom_t, seabed, float(np.max(seabed)) + 1.0, color='tan', label='seabed under the CG')
     side.plot(data.odom_t, -data.position[:, 2], label='depth of the CG')
-    for t, state, _, _ in data.failsafe:
-        side.axvline(t, color='r', lw=0.8, label='failsafe' if state else None)
+    for t, state, _, reason in data.failsafe:
+        if state:
+            side.axvline(t, color='r', lw=0.8, label=reason.split(';')[0])
     side.invert_yaxis()
     side.set(xlabel='time (s)', ylabel='depth (m)', title='depth over the seabed')
     side.legend(fontsize=8)
