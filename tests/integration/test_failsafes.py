@@ -146,7 +146,8 @@ def test_the_depth_limit_brings_the_shark_up(domain: dict[str, str], probe: Prob
 
 
 def test_a_low_battery_brings_the_shark_up_with_no_controller_running(domain: dict[str, str], probe: Probe,
-                                                                        tmp_path: Path) -> None:
+                                                                        tmp_path: Path,
+                                                                        params: SharkParameters) -> None:
     # A 2 mA h pack at 30 %: at the electronics' 2 W it crosses 20 % within a few seconds.
     path = params_file(tmp_path / 'p.yaml', {'initial_depth': 3.0, 'real_time': False, 'max_real_time_factor': 5.0,
                                              'battery_capacity': 0.002, 'battery_initial_charge': 0.3})
@@ -163,8 +164,11 @@ def test_a_low_battery_brings_the_shark_up_with_no_controller_running(domain: di
         assert battery[0].capacity == pytest.approx(0.002)
         assert battery[0].power_supply_technology == 3  # LIPO
         assert all(m.current < 0.0 for m in battery[1:]), 'discharging: negative current'
-        low = next(m for m in battery if m.percentage < 0.2)
-        assert 4 * 3.3 < low.voltage < 4 * 4.2
+        # Each reading is the pack's curve at its charge less the sag of its current.
+        pack = params.battery
+        for m in battery:
+            resting = pack.cells * np.interp(m.percentage, np.linspace(0.0, 1.0, len(pack.cell_ocv)), pack.cell_ocv)
+            assert m.voltage == pytest.approx(resting + pack.cells * pack.cell_resistance * m.current, abs=1e-4)
 
     run_graph(SIM, path, False, domain, body)
 

@@ -331,7 +331,11 @@ def procedural_reef(seed: int, depth: float) -> HeightMap:
         wavelength = rng.uniform(20.0, 60.0)
         phase = rng.uniform(0.0, 2.0 * math.pi)
         centre = crest + meander * np.sin(2.0 * math.pi * north[:, 0] / wavelength + phase)
-        across = (east - centre[:, None]) / (width / 2.0)
+        # Only the columns the ridge can reach: it is zero beyond half its width from its centre line.
+        reach = width / 2.0 + meander
+        cols = slice(max(0, int((crest - reach + half) / REEF_RESOLUTION)),
+                     min(n_cells, int((crest + reach + half) / REEF_RESOLUTION) + 2))
+        across = (east[:, cols] - centre[:, None]) / (width / 2.0)
         profile = np.clip(1.0 - across * across, 0.0, None)
         # Down the slope the ridge runs in segments, each ending where its groove meets the next.
         taper = np.zeros(n_cells)
@@ -341,7 +345,7 @@ def procedural_reef(seed: int, depth: float) -> HeightMap:
             taper = np.maximum(taper, _smoothstep((north[:, 0] - start) / 5.0)
                                * _smoothstep((start + length - north[:, 0]) / 5.0))
             start += length + rng.uniform(*SPUR_GAP)
-        relief = np.maximum(relief, height * profile * taper[:, None])
+        relief[:, cols] = np.maximum(relief[:, cols], height * profile * taper[:, None])
         crest += rng.uniform(*SPUR_SPACING)
 
     # Coral heads, on whatever is below them.
@@ -361,11 +365,10 @@ def procedural_reef(seed: int, depth: float) -> HeightMap:
         heads[rows, cols] = np.maximum(heads[rows, cols], dome)
 
     # Roughness: white noise shaped to a 1/f^2 spectrum, wavelengths from 1 m up, scaled to its RMS.
-    freq = np.fft.fftfreq(n_cells, REEF_RESOLUTION)
-    f = np.hypot(freq[:, None], freq[None, :])
-    shaped = np.fft.fft2(rng.normal(size=(n_cells, n_cells))) * np.where((f > 0) & (f <= 1.0),
-                                                                          1.0 / np.maximum(f, 1e-9), 0.0)
-    rough = np.real(np.fft.ifft2(shaped))
+    f = np.hypot(np.fft.fftfreq(n_cells, REEF_RESOLUTION)[:, None], np.fft.rfftfreq(n_cells, REEF_RESOLUTION)[None, :])
+    shaped = np.fft.rfft2(rng.normal(size=(n_cells, n_cells))) * np.where((f > 0) & (f <= 1.0),
+                                                                           1.0 / np.maximum(f, 1e-9), 0.0)
+    rough = np.fft.irfft2(shaped, s=(n_cells, n_cells))
     rough *= ROUGHNESS_RMS / max(float(rough.std()), 1e-12)
 
     bottom = depth + math.tan(REEF_SLOPE) * north
