@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from shark_description.parameters import Battery, Electrical, SharkParameters
@@ -71,8 +72,9 @@ class LipoPack:
     def open_circuit_voltage(self) -> float:
         """The pack's resting voltage at its state of charge, V."""
         curve = self._battery.cell_ocv
-        levels = np.linspace(0.0, 1.0, len(curve))
-        return self._battery.cells * float(np.interp(self.fraction, levels, curve))
+        position = self.fraction * (len(curve) - 1)  # the curve's points are evenly spaced in charge
+        low = min(int(position), len(curve) - 2)
+        return self._battery.cells * (curve[low] + (curve[low + 1] - curve[low]) * (position - low))
 
     def draw(self, power: float, dt: float) -> None:
         """Supply ``power`` (W, >= 0) at the terminals for ``dt`` s."""
@@ -108,9 +110,17 @@ def tail_joint_torques(params: SharkParameters, link_length: float, kin: FloatAr
     r_j the midpoints, p_i the joints.
     """
     tail = params.tail
+    return _torques(np.array(tail.link_mass, dtype=np.float64), np.array(tail.link_added_mass, dtype=np.float64),
+                    float(tail.joint1_x), float(link_length), np.asarray(kin, dtype=np.float64))
+
+
+@njit(cache=True, nogil=True)
+def _torques(link_mass: FloatArray, added_mass: FloatArray, joint1_x: float, length: float,
+             kin: FloatArray) -> FloatArray:
+    """tail_joint_torques, compiled: the simulator calls it every servo frame."""
     theta = theta_dot = theta_ddot = 0.0
     ax = ay = 0.0
-    px, py = tail.joint1_x, 0.0
+    px, py = joint1_x, 0.0
     joints = np.empty((3, 2))
     mids = np.empty((3, 2))
     loads = np.empty((3, 2))
@@ -122,23 +132,24 @@ def tail_joint_torques(params: SharkParameters, link_length: float, kin: FloatAr
         dx, dy, nx, ny = -ct, -st, st, -ct
         ox = theta_ddot * nx - theta_dot * theta_dot * dx
         oy = theta_ddot * ny - theta_dot * theta_dot * dy
-        mid_ax, mid_ay = ax + 0.5 * link_length * ox, ay + 0.5 * link_length * oy
-        normal = tail.link_added_mass[i] * (mid_ax * nx + mid_ay * ny)
-        loads[i] = (tail.link_mass[i] * mid_ax + normal * nx, tail.link_mass[i] * mid_ay + normal * ny)
-        joints[i] = (px, py)
-        mids[i] = (px + 0.5 * link_length * dx, py + 0.5 * link_length * dy)
-        ax, ay = ax + link_length * ox, ay + link_length * oy
-        px, py = px + link_length * dx, py + link_length * dy
+        mid_ax, mid_ay = ax + 0.5 * length * ox, ay + 0.5 * length * oy
+        normal = added_mass[i] * (mid_ax * nx + mid_ay * ny)
+        loads[i, 0] = link_mass[i] * mid_ax + normal * nx
+        loads[i, 1] = link_mass[i] * mid_ay + normal * ny
+        joints[i, 0], joints[i, 1] = px, py
+        mids[i, 0], mids[i, 1] = px + 0.5 * length * dx, py + 0.5 * length * dy
+        ax, ay = ax + length * ox, ay + length * oy
+        px, py = px + length * dx, py + length * dy
     torques = np.zeros(3)
     for i in range(3):
         for j in range(i, 3):
-            rx, ry = mids[j] - joints[i]
+            rx, ry = mids[j, 0] - joints[i, 0], mids[j, 1] - joints[i, 1]
             torques[i] += rx * loads[j, 1] - ry * loads[j, 0]
     return torques
 
 
 def electrical_power(electrical: Electrical, torques: FloatArray, rates: FloatArray, stepper_moving: bool) -> float:
     """Power drawn from the battery, W: base load, servos (tail ``torques`` x ``rates``), stepper."""
-    shaft = float(np.sum(np.abs(np.asarray(torques) * np.asarray(rates))))
+    shaft = float(np.abs(torques * rates).sum())
     stepper = electrical.stepper_moving if stepper_moving else electrical.stepper_holding
     return electrical.base_load + N_SERVOS * electrical.servo_idle + shaft / electrical.servo_efficiency + stepper

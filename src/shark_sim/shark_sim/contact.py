@@ -18,12 +18,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from shark_description.parameters import SharkParameters
 from shark_description.urdf import hull_length
 from shark_sim.model.dynamics import R_zyx
-from shark_sim.terrain import HeightMap
+from shark_sim.terrain import HeightMap, bilinear_at
 
 FloatArray = NDArray[np.float64]
 _PASSES = 4  # lifts per resolve: each puts the deepest point on the seabed's tangent plane
@@ -52,23 +53,32 @@ class Contact:
     point: FloatArray
 
 
-def resolve(x: FloatArray, points: FloatArray, seabed: HeightMap) -> tuple[FloatArray, Contact | None]:
-    """The state (12,) with the hull out of the seabed and not moving into it; the contact, None if clear."""
+def reach(points: FloatArray) -> float:
+    """How far (m) the farthest hull point lies from the CG."""
+    return float(np.max(np.linalg.norm(points, axis=1)))
+
+
+def resolve(x: FloatArray, points: FloatArray, seabed: HeightMap,
+            points_reach: float | None = None) -> tuple[FloatArray, Contact | None]:
+    """The state (12,) with the hull out of the seabed and not moving into it; the contact, None if clear.
+
+    ``points_reach`` is :func:`reach` of the points, when the caller keeps it.
+    """
+    if x[2] + (reach(points) if points_reach is None else points_reach) < seabed.shallowest:
+        return x, None  # clear of the shallowest point of the map: the usual case, decided at once
     out = np.array(x, dtype=np.float64)
     rot = R_zyx(out[3], out[4], out[5])
     first: Contact | None = None
     for _ in range(_PASSES):
         world = out[:3] + points @ rot.T
-        depth = seabed.depth_ned(world[:, 0], world[:, 1])
-        below = world[:, 2] - depth
-        k = int(np.argmax(below))
-        if below[k] <= 0.0:
+        k, below = _deepest(seabed.depth, seabed.north0, seabed.east0, seabed.resolution, world)
+        if below <= 0.0:
             break
         normal = seabed.normal_ned(world[k, 0], world[k, 1])
         if first is None:
-            first = Contact(float(below[k]), world[k].copy())
-        # Along the normal, the point is below[k] |n_z| from the tangent plane; a hair more leaves it clear.
-        out[:3] += normal * (below[k] * abs(float(normal[2])) + 1e-6)
+            first = Contact(below, world[k].copy())
+        # Along the normal, the point is ``below`` |n_z| from the tangent plane; a hair more leaves it clear.
+        out[:3] += normal * (below * abs(float(normal[2])) + 1e-6)
         # The point's velocity into the seabed goes; the CG's velocity takes the change.
         r = points[k]
         velocity = rot @ (out[6:9] + np.cross(out[9:12], r))
@@ -76,6 +86,17 @@ def resolve(x: FloatArray, points: FloatArray, seabed: HeightMap) -> tuple[Float
         if into < 0.0:
             out[6:9] -= rot.T @ (into * normal)
     return out, first
+
+
+@njit(cache=True, nogil=True)
+def _deepest(grid: FloatArray, north0: float, east0: float, resolution: float, world: FloatArray) -> tuple[int, float]:
+    """The point (k, 3 NED) deepest below the seabed, and how far below it is (m; <= 0: none is)."""
+    best, deepest = 0, -math.inf
+    for k in range(world.shape[0]):
+        below = world[k, 2] - bilinear_at(grid, north0, east0, resolution, world[k, 0], world[k, 1])
+        if below > deepest:
+            best, deepest = k, below
+    return best, deepest
 
 
 class ContactLog:

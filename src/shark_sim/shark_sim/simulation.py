@@ -32,7 +32,7 @@ from shark_description.parameters import SharkParameters
 from shark_description.urdf import default_urdf_file
 from shark_sim import failsafe, servo
 from shark_sim.battery import LipoPack, electrical_power, tail_joint_torques
-from shark_sim.contact import ContactLog, hull_points, resolve
+from shark_sim.contact import ContactLog, hull_points, reach, resolve
 from shark_sim.failsafe import FailsafeConfig, Monitor, SurfacingDrive
 from shark_sim.joint_tree import JointTree
 from shark_sim.model import dynamics as dyn
@@ -155,6 +155,7 @@ class Simulation:
         self._echo_seabed: float | HeightMap = (self.terrain.seabed_depth if self.terrain.kind is TerrainKind.FLAT
                                                 else self.seabed)
         self._hull = hull_points(params)
+        self._hull_reach = reach(self._hull)
         self.contacts = ContactLog()
         self.pack = LipoPack(params.battery, config.battery_capacity, config.battery_initial_fraction)
         self._battery_message = BatteryMessage(params, self.pack.capacity)
@@ -271,7 +272,7 @@ class Simulation:
 
     def _contact(self, x: FloatArray) -> FloatArray:
         """Keep the hull out of the seabed; a new collision is said once and counted. The corrected state."""
-        corrected, contact = resolve(x, self._hull, self.seabed)
+        corrected, contact = resolve(x, self._hull, self.seabed, self._hull_reach)
         if contact is None:
             self.contacts.note(self.sim_time, touching=False)
             return x

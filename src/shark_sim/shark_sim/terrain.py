@@ -212,8 +212,8 @@ class HeightMap:
 
 
 @njit(cache=True, nogil=True)
-def _bilinear(grid: FloatArray, north0: float, east0: float, resolution: float, north: float, east: float) -> float:
-    """HeightMap.depth_ned at one point."""
+def bilinear_at(grid: FloatArray, north0: float, east0: float, resolution: float, north: float, east: float) -> float:
+    """HeightMap.depth_ned at one point, compiled: for the simulator's own compiled loops."""
     rows, cols = grid.shape
     fi = min(max((north - north0) / resolution, 0.0), rows - 1.0)
     fj = min(max((east - east0) / resolution, 0.0), cols - 1.0)
@@ -230,7 +230,7 @@ def _gap(grid: FloatArray, north0: float, east0: float, resolution: float, origi
          direction: FloatArray, s: float) -> float:
     """Seabed depth minus the depth of the ray's point at distance ``s``: positive above the seabed."""
     point_depth: float = origin[2] + s * direction[2]
-    return _bilinear(grid, north0, east0, resolution, origin[0] + s * direction[0],
+    return bilinear_at(grid, north0, east0, resolution, origin[0] + s * direction[0],
                      origin[1] + s * direction[1]) - point_depth
 
 
