@@ -21,6 +21,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- dask[distributed] (batches on a cluster): rosdistro's rosdep/python.yaml has no key for dask or
        distributed (checked at 8468e88c, 2026-08-22); pyproject.toml installs it from PyPI. -->
