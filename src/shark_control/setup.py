@@ -24,6 +24,7 @@ setup(
         'console_scripts': [
             'gait_node = shark_control.gait_node:main',
             'barycenter_node = shark_control.barycenter_node:main',
+            'autopilot_node = shark_control.autopilot_node:main',
         ],
     },
 )

@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GaitCommand.msg"
   "msg/BarycenterCommand.msg"
   "msg/BarycenterState.msg"
+  "msg/AutopilotSetpoint.msg"
   "msg/FailsafeStatus.msg"
   DEPENDENCIES std_msgs
 )

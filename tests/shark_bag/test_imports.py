@@ -19,7 +19,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 BAG_MODULES = {p.stem for p in (ROOT / 'src' / 'shark_bag' / 'shark_bag').glob('*.py')}
-OFFLINE = ['__init__', 'analyze', 'bag', 'columns', 'errors', 'repair']
+OFFLINE = ['__init__', 'analyze', 'bag', 'columns', 'errors', 'repair', 'survey']
 ON_THE_GRAPH = ['play', 'recorder', 'sweep']
 
 FINDERS = """

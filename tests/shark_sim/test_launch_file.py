@@ -107,7 +107,7 @@ def test_no_recorder_unless_asked(actions: list[Any], free_run: str) -> None:
 
 def node_parameters(actions: list[Any], executable: str, **arguments: str) -> dict[str, Any]:
     values = {'free_run': 'false', 'mission': 'false', 'namespace': '', 'record': 'false', 'excite': 'false',
-              'robot_parameters': '', **arguments}
+              'survey': 'false', 'robot_parameters': '', **arguments}
     (node,) = [a for a in actions if type(a) is Action and a.kwargs.get('executable') == executable]
     out: dict[str, Any] = {}
     for entry in node.kwargs['parameters']:
@@ -125,3 +125,25 @@ def test_excite_runs_the_excitation_mission(actions: list[Any]) -> None:
 def test_robot_parameters_reach_every_node_of_the_model(actions: list[Any], executable: str) -> None:
     chosen = node_parameters(actions, executable, robot_parameters='/a/base.yaml:/b/overlay.yaml')
     assert chosen['robot_parameters'] == '/a/base.yaml:/b/overlay.yaml'
+
+
+def started(actions: list[Any], **arguments: str) -> list[str]:
+    """The executables of the Node actions that start with these launch arguments."""
+    values = {'free_run': 'true', 'mission': 'false', 'survey': 'false', 'namespace': '', 'record': 'false',
+              'excite': 'false', 'robot_parameters': '', **arguments}
+    nodes = [a for a in actions if isinstance(a, Action) and 'executable' in a.kwargs]
+    return [n.kwargs['executable'] for n in nodes
+            if 'condition' not in n.kwargs or n.kwargs['condition'].holds(values)]
+
+
+def test_survey_starts_the_autopilot_and_the_survey_and_arms_the_command_timeout(actions: list[Any]) -> None:
+    assert started(actions, survey='true') == ['sim_node', 'gait_node', 'barycenter_node', 'autopilot_node',
+                                               'survey_node']
+    assert started(actions) == ['sim_node', 'gait_node', 'barycenter_node']
+    for flag, timeout, factor in (('true', '2.0', '4.0'), ('false', '0.0', '0.0')):
+        chosen = node_parameters(actions, 'sim_node', survey=flag)
+        assert (chosen['command_timeout'], chosen['max_real_time_factor']) == (timeout, factor)
+    # The launch ends when the survey node does, as it does with the mission.
+    handlers = [a.args[0] for a in actions if type(a) is Action and a.args and isinstance(a.args[0], Action)]
+    targets = [h.kwargs['target_action'].kwargs['executable'] for h in handlers]
+    assert targets == ['mission_node', 'survey_node']

@@ -10,7 +10,9 @@ time); given several bags, also plots each metric against the parameter they swe
 Where the bag carries the simulator's seabed (/sim/terrain, the terrain spec the
 height map is rebuilt from), a second PNG per bag draws the path over it; the
 collisions (/sim/collisions), failsafe changes (/failsafe/status) and the battery
-(/battery/state: energy and charge used) go into the JSON.
+(/battery/state: energy and charge used) go into the JSON. A survey's bag
+(/survey/plan) also gets survey_node's figures, printed and in the JSON, and a
+PNG of the track over the seabed (shark_bag.survey).
 Times are the messages' header stamps (sim time for a free-running run), s.
 """
 
@@ -30,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 from rosbags.rosbag2 import Reader
 
+from shark_bag import survey
 from shark_bag.columns import decode_columns
 from shark_bag.errors import BagError
 from shark_description.errors import ParameterError
@@ -209,9 +212,11 @@ def segment_metrics(data: BagData, start: float, end: float, frequency: float, s
     return out
 
 
-def analyze(bag: Path, params: SharkParameters, settle: float = 10.0) -> dict[str, Any]:
-    """Every segment of one bag."""
+def analyze(bag: Path, params: SharkParameters, settle: float = 10.0, split: bool = True) -> dict[str, Any]:
+    """Every segment of one bag; one segment only without ``split`` (an autopilot commands every tick)."""
     data = load(bag)
+    if not split:
+        data.commands = data.commands[:1]
     end = float(data.odom_t[-1])
     bounds = [(c[0], c) for c in data.commands if c[0] < end] or [(float(data.odom_t[0]), (0.0, 0.0, 0.0, 0.0, False))]
     segments = []
@@ -366,9 +371,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     results = []
     try:
         for bag in args.bags:
-            result = analyze(bag, params, args.settle)
+            flown = survey.load_survey(bag)
+            result = analyze(bag, params, args.settle, split=flown is None)
             plot_run(result, args.out / f'{bag.name}.png', params)
             plot_terrain(result, args.out / f'{bag.name}_terrain.png')
+            if flown is not None:
+                result['survey'], lines = survey.report(flown, params)
+                survey.plot_survey(flown, params, args.out / f'{bag.name}_survey.png')
+                print('\n'.join(lines), flush=True)
             results.append(result)
             print(f'{bag}: {len(result["segments"])} segments, {result["duration_s"]:.1f} s', flush=True)
     except (BagError, TerrainError) as err:

@@ -1,15 +1,18 @@
 """The emulated shark on ROS 2 Jazzy: simulator, gait and barycenter nodes.
 
-    ros2 launch shark_sim shark.launch.py [free_run:=true] [mission:=true] [excite:=true] [record:=true]
-        [namespace:=shark] [robot_parameters:=BASE.yaml:OVERLAY.yaml]
+    ros2 launch shark_sim shark.launch.py [free_run:=true] [mission:=true | survey:=true] [excite:=true]
+        [record:=true] [namespace:=shark] [robot_parameters:=BASE.yaml:OVERLAY.yaml]
 
 The same parameter file as shark-launch (config/shark.yaml). free_run lets the
 simulator run as fast as it can, in lockstep with the gait node's setpoints, and
 publish /clock; the other nodes, and the recorder, then use sim time. mission runs
 the default mission and shuts the launch down when it ends; excite runs the
-excitation mission for shark-identify instead (with mission:=true). robot_parameters
-is the nodes' robot parameter files, ':'-separated: a base, then overlays merged
-over it (empty: the packaged set).
+excitation mission for shark-identify instead (with mission:=true). survey runs the
+autopilot and the lawnmower survey (with the firmware's 2 s command timeout armed, and
+at most 4x real time when free-running, so the autopilot keeps up) and shuts the launch
+down when the survey has printed its figures. robot_parameters is the nodes' robot
+parameter files, ':'-separated: a base, then overlays merged over it (empty: the
+packaged set).
 """
 
 from pathlib import Path
@@ -35,9 +38,14 @@ def generate_launch_description() -> LaunchDescription:
     mission = Node(package='shark_sim', executable='mission_node', namespace=namespace,
                    parameters=[sim_time, excite], output='screen',
                    condition=IfCondition(LaunchConfiguration('mission')))
+    survey = LaunchConfiguration('survey')
+    survey_node = Node(package='shark_sim', executable='survey_node', namespace=namespace,
+                       parameters=[sim_time], output='screen', condition=IfCondition(survey))
     return LaunchDescription([
         DeclareLaunchArgument('free_run', default_value='false', description='simulate as fast as possible'),
         DeclareLaunchArgument('mission', default_value='false', description='run the default mission'),
+        DeclareLaunchArgument('survey', default_value='false',
+                              description='fly the lawnmower survey with the autopilot'),
         DeclareLaunchArgument('namespace', default_value='', description='namespace of all nodes'),
         DeclareLaunchArgument('excite', default_value='false',
                               description='with mission:=true, the excitation mission for shark-identify'),
@@ -45,12 +53,19 @@ def generate_launch_description() -> LaunchDescription:
                               description="robot parameter files, ':'-separated: a base, then overlays"),
         Node(package='shark_sim', executable='sim_node', namespace=namespace, output='screen',
              parameters=[params, robot, {'real_time': PythonExpression(["'", free_run, "' != 'true'"]),
-                                         'lockstep': PythonExpression(["'", free_run, "' == 'true'"])}]),
+                                         'lockstep': PythonExpression(["'", free_run, "' == 'true'"]),
+                                         'command_timeout': PythonExpression(
+                                             ["2.0 if '", survey, "' == 'true' else 0.0"]),
+                                         'max_real_time_factor': PythonExpression(
+                                             ["4.0 if '", survey, "' == 'true' else 0.0"])}]),
         Node(package='shark_control', executable='gait_node', namespace=namespace, output='screen',
              parameters=[params, sim_time, robot]),
         Node(package='shark_control', executable='barycenter_node', namespace=namespace, output='screen',
              parameters=[params, sim_time, robot]),
         mission,
+        Node(package='shark_control', executable='autopilot_node', namespace=namespace, output='screen',
+             parameters=[sim_time], condition=IfCondition(survey)),
+        survey_node,
         DeclareLaunchArgument('record', default_value='false', description='record every topic with rosbag2'),
         # Receive times must follow the clock the graph runs on: in a free run that is /clock, which Jazzy's
         # ros2 bag record follows only with --use-sim-time. One action per case keeps the command free of
@@ -60,4 +75,5 @@ def generate_launch_description() -> LaunchDescription:
         ExecuteProcess(cmd=record, output='screen', condition=IfCondition(PythonExpression(
             ["'", LaunchConfiguration('record'), "' == 'true' and '", free_run, "' != 'true'"]))),
         RegisterEventHandler(OnProcessExit(target_action=mission, on_exit=[EmitEvent(event=Shutdown())])),
+        RegisterEventHandler(OnProcessExit(target_action=survey_node, on_exit=[EmitEvent(event=Shutdown())])),
     ])

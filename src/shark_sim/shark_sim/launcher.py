@@ -1,7 +1,8 @@
 """shark-launch: the node graph of launch/shark.launch.py, for machines without ROS.
 
 Starts sim_node, gait_node and barycenter_node (and the mission, with
-``--mission``, or the excitation mission for shark-identify, with ``--excite``) as
+``--mission``, or the excitation mission for shark-identify, with ``--excite``, or
+the autopilot and the lawnmower survey over the reef, with ``--survey``) as
 separate processes with the same parameter file the Jazzy launch file passes,
 prefixes their output with their names, and shuts them all down on Ctrl-C (SIGINT
 to each, SIGKILL after a grace period), or when the mission or the time limit
@@ -47,6 +48,13 @@ NODES = (
     NodeProcess('barycenter_node', 'shark_control.barycenter_node'),
 )
 MISSION = NodeProcess('mission_node', 'shark_sim.mission')
+AUTOPILOT = NodeProcess('autopilot_node', 'shark_control.autopilot_node')
+SURVEY = NodeProcess('survey_node', 'shark_sim.survey_node')
+# A survey runs with the firmware's command timeout armed: the autopilot sends a gait command every tick,
+# so two seconds without one means it died, and the robot surfaces. And free-running at most 4x real
+# time: the autopilot follows /clock outside lockstep, and must not fall behind the simulator.
+SURVEY_SIM = NodeProcess('sim_node', 'shark_sim.sim_node', ('-p', 'command_timeout:=2.0',
+                                                            '-p', 'max_real_time_factor:=4.0'))
 RECORDER = 'recorder_node'
 RECORDER_HEAD_START_S = 2.0  # its start-up, imports included, before the graph appears
 
@@ -137,6 +145,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--excite', action='store_true',
                         help='run the excitation mission for shark-identify (frequency steps, offset doublets, fin '
                         'and weight steps), then stop; record it with --record')
+    parser.add_argument('--survey', action='store_true',
+                        help='fly the lawnmower survey with the autopilot, print its figures, then stop')
     parser.add_argument('--timeout', type=float, default=0.0, help='stop after this many wall seconds (0: never)')
     parser.add_argument('--reverse-start', action='store_true',
                         help='start the nodes in the reverse order (the recorder still first)')
@@ -153,9 +163,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ParameterError, OSError) as err:
         print(f'shark-launch: --robot-parameters: {err}', file=sys.stderr)
         return 2
+    if (args.mission or args.excite) and args.survey:
+        print('shark-launch: --survey runs without --mission or --excite', file=sys.stderr)
+        return 2
     robot = robot_parameters_rule(args.params)
     mission = replace(MISSION, extra=('-p', 'excite:=true')) if args.excite else MISSION
     nodes = [*NODES, mission] if args.mission or args.excite else list(NODES)
+    if args.survey:
+        nodes = [SURVEY_SIM if node.name == 'sim_node' else node for node in nodes] + [AUTOPILOT, SURVEY]
+    final = MISSION.name if args.mission or args.excite else SURVEY.name if args.survey else None
     if robot:
         nodes = [replace(n, extra=(*n.extra, *robot)) if n.name in ROBOT_NODES else n for n in nodes]
     if args.record is not None:
@@ -165,9 +181,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         while True:
             ended = graph.poll()
-            if (args.mission or args.excite) and MISSION.name in ended:
+            if final is not None and final in ended:
                 break
-            if any(name != MISSION.name for name in ended):
+            if any(name != final for name in ended):
                 print(f'shark-launch: {", ".join(ended)} exited early', file=sys.stderr)
                 break
             if args.timeout and time.monotonic() - start > args.timeout:

@@ -1,0 +1,132 @@
+"""The autopilot through the real graph, on the sensors alone: depth, heading and altitude hold.
+
+sim_node, gait_node, barycenter_node and autopilot_node run as separate processes,
+free-running in lockstep on a DDS domain of this module's own, over loopback; this
+test sends the setpoints and judges the result by ground truth (/odom), which the
+autopilot never reads. The seabed is flat (sim_node's ``seabed_depth``), so the
+altitude hold here is over flat ground; the sensors' seed is 7, whose pressure
+sensor bias (drawn at power-up) is 6 mm of water.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+
+from shark_control.autopilot import Mode
+from shark_control.commands import COMMAND_QOS
+from shark_description.parameters import SharkParameters
+from shark_sim.launcher import AUTOPILOT, NODES, Graph
+from tests.integration.probe import Probe, stamp_s, write_params
+
+pytestmark = pytest.mark.slow
+
+SEABED = 8.0  # m, flat
+START_DEPTH = 5.0  # m, the CG
+
+
+@pytest.fixture(scope='module')
+def graph(dds_env: dict[str, str], tmp_path_factory: pytest.TempPathFactory) -> Iterator[Probe]:
+    domain = int(dds_env['ROS_DOMAIN_ID']) + 10
+    env = {**dds_env, 'ROS_DOMAIN_ID': str(domain)}
+    # At most 3x real time: the autopilot follows /clock outside lockstep, and on a loaded machine a
+    # faster sim leaves it reacting a second late (a heading step then rings instead of settling).
+    params = write_params(tmp_path_factory.mktemp('autopilot') / 'params.yaml', max_real_time_factor=3.0,
+                          initial_depth=START_DEPTH, seabed_depth=SEABED)
+    running = Graph([*NODES, AUTOPILOT], params, True, env)
+    probe = None
+    try:
+        probe = Probe(domain)
+        probe.watch('odom', 'nav_msgs/msg/Odometry')
+        probe.spin_until(lambda: len(probe.samples['odom']) > 10, 60.0, 'the free-running graph')
+        yield probe
+    finally:
+        if probe is not None:
+            probe.close()
+        assert set(running.stop().values()) == {0}
+
+
+def send(probe: Probe, mode: Mode, value: float, heading: float, speed: float) -> None:
+    probe.publish('autopilot/setpoint', 'shark_interfaces/msg/AutopilotSetpoint', COMMAND_QOS, mode=mode.value,
+                  value=value, heading=heading, speed=speed)
+
+
+def sim_now(probe: Probe) -> float:
+    return stamp_s(probe.samples['odom'][-1][1])
+
+
+def run_for(probe: Probe, seconds: float) -> list[Any]:
+    """Spin until ``seconds`` of sim time pass; the odometry received meanwhile."""
+    start = sim_now(probe)
+    first = len(probe.samples['odom'])
+    probe.spin_until(lambda: sim_now(probe) >= start + seconds, 20 * seconds + 30, f'{seconds} s of sim time')
+    return [m for _, m in probe.samples['odom'][first:]]
+
+
+def point_depth(msg: Any, x: float, z: float) -> float:
+    """True depth (m) of the body point (x, z) FRD, m, from an odometry message (ENU, FLU)."""
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    # Row z of R_enu_flu applied to the point in FLU, (x, 0, -z).
+    r20 = 2.0 * (q.x * q.z - q.w * q.y)
+    r22 = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)
+    return -(p.z + r20 * x - r22 * z)
+
+
+def yaw(msg: Any) -> float:
+    q = msg.pose.pose.orientation
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def beat_mean(values: np.ndarray, samples: int) -> np.ndarray:
+    """Mean over each window of ``samples`` (one tail-beat period), ending at each sample from the first full one."""
+    kernel = np.ones(samples) / samples
+    return np.convolve(values, kernel, mode='valid')
+
+
+def test_depth_hold_within_a_decimetre(graph: Probe, params: SharkParameters) -> None:
+    send(graph, Mode.DEPTH, 6.0, 0.0, 1.0)
+    # Homing swings the weight aft and back in the first 8 s; a metre's descent settles by 30 s.
+    run_for(graph, 30.0)
+    odom = run_for(graph, 30.0)
+    sensor = params.depth_sensor
+    error = np.array([point_depth(m, sensor.x, sensor.z) - 6.0 for m in odom])
+    assert math.sqrt(np.mean(error**2)) <= 0.1
+
+
+def test_heading_step_of_90_deg_settles_within_3_deg(graph: Probe) -> None:
+    """A 90 deg turn to port at 1 m/s is within 3 deg (beat-averaged) after 25 s and stays there.
+
+    Why 25 s: at the gait's 1.0 Hz of 1 m/s and the full 12 deg offset the shark turns
+    at about 7 deg/s (batch model: 5.2 deg/s at 0.9 Hz, 12.2 deg/s at 1.2 Hz), so 90 deg
+    takes at least 13 s; the offset ramps at 10 deg/s and the yaw builds up over a
+    couple of seconds, and braking without overshoot takes a few more. The heading is
+    averaged over one beat period: the beat itself swings it by +-2.6 deg at 1 Hz.
+    """
+    start_yaw = yaw(graph.samples['odom'][-1][1])
+    target = start_yaw + math.pi / 2.0
+    send(graph, Mode.DEPTH, 6.0, target, 1.0)
+    odom = run_for(graph, 40.0)
+    t = np.array([stamp_s(m) for m in odom])
+    error = np.degrees([math.remainder(target - yaw(m), 2.0 * math.pi) for m in odom])
+    per_beat = round(1.0 / np.median(np.diff(t)))  # samples in one second, the beat period at 1.0 Hz
+    mean = beat_mean(error, per_beat)
+    ends = t[per_beat - 1:] - t[0]
+    outside = ends[np.abs(mean) > 3.0]
+    assert abs(mean[0]) > 80.0
+    trace = ', '.join(f'{e:+.1f}' for e in mean[::per_beat * 2])
+    assert outside.max() <= 25.0, f'last beyond 3 deg at {outside.max():.1f} s; every 2 s: {trace}'
+
+
+def test_altitude_hold_at_half_a_metre_per_second(graph: Probe, params: SharkParameters) -> None:
+    send(graph, Mode.ALTITUDE, 2.0, yaw(graph.samples['odom'][-1][1]), 0.5)
+    run_for(graph, 25.0)
+    odom = run_for(graph, 40.0)
+    sonar = params.altimeter
+    altitude = np.array([SEABED - point_depth(m, sonar.x, sonar.z) for m in odom])
+    speed = np.mean([m.twist.twist.linear.x for m in odom])
+    assert speed == pytest.approx(0.5, abs=0.05)
+    assert math.sqrt(np.mean((altitude - 2.0)**2)) <= 0.15

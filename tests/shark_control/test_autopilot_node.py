@@ -1,0 +1,98 @@
+"""autopilot_node in-process: setpoints and paths refused with the field and the limit, gains as parameters."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import pytest
+
+from shark_backend import InvalidParameterValueException, Parameter, message
+
+AutopilotSetpoint = message('shark_interfaces/msg/AutopilotSetpoint')
+Path = message('nav_msgs/msg/Path')
+PoseStamped = message('geometry_msgs/msg/PoseStamped')
+
+
+def make(ros_init: Callable[..., None], *args: str) -> Any:
+    from shark_control.autopilot_node import AutopilotNode
+
+    ros_init(*args)
+    return AutopilotNode()
+
+
+def test_gains_are_parameters_with_ranges(ros_init: Callable[..., None]) -> None:
+    with pytest.raises(InvalidParameterValueException, match=r'Parameter depth_p out of range Min: 0.0, Max: 10.0'):
+        make(ros_init, '-p', 'depth_p:=-1.0')
+
+
+def test_gains_change_while_running_and_the_rest_is_read_at_start_up(ros_init: Callable[..., None]) -> None:
+    node = make(ros_init)
+    try:
+        (ok,) = node.set_parameters([Parameter('heading_p', value=3.0)])
+        assert ok.successful
+        assert node._pilot.gains.heading_p == 3.0
+        (bad,) = node.set_parameters([Parameter('heading_d', value=80.0)])
+        assert not bad.successful
+        assert bad.reason.startswith('Parameter heading_d out of range')
+        (frozen,) = node.set_parameters([Parameter('update_rate', value=10.0)])
+        assert frozen.reason == 'update_rate: read at start-up only'
+    finally:
+        node.destroy_node()
+
+
+def test_bad_setpoints_and_paths_are_refused_logged_and_the_node_keeps_running(
+        ros_init: Callable[..., None]) -> None:
+    node = make(ros_init)
+    logged: list[str] = []
+    node.get_logger().warning = logged.append  # type: ignore[method-assign]
+    try:
+        node._on_setpoint(AutopilotSetpoint(mode=0, value=50.0, heading=0.0, speed=0.5))
+        node._on_setpoint(AutopilotSetpoint(mode=7, value=2.0, heading=0.0, speed=0.5))
+        node._on_setpoint(AutopilotSetpoint(mode=1, value=2.0, heading=math.nan, speed=0.5))
+        path = Path()
+        path.header.frame_id = 'map'
+        path.poses = [PoseStamped()]
+        node._on_path(path)
+        goal = PoseStamped()
+        goal.header.frame_id = 'odom'
+        goal.pose.position.x = math.inf
+        node._on_goal(goal)
+        assert logged == [
+            'autopilot/setpoint rejected: value 50 m (depth) outside [0, 20] m; keeping the last valid setpoint',
+            'autopilot/setpoint rejected: mode 7: expected MODE_DEPTH (0) or MODE_ALTITUDE (1); '
+            'keeping the last valid setpoint',
+            'autopilot/setpoint rejected: heading is nan; keeping the last valid setpoint',
+            'autopilot/path rejected: frame_id \'map\': waypoints must be in "odom"; keeping the last valid path',
+            'autopilot/goal rejected: waypoint 0 position (inf, 0.0) is not finite; keeping the last valid path',
+        ]
+        assert node.rejected == 5
+        good = AutopilotSetpoint(mode=1, value=2.0, heading=math.pi / 2.0, speed=0.5)
+        node._on_setpoint(good)
+        node._tick()
+        setpoint = node._pilot.setpoint
+        assert setpoint is not None
+        assert setpoint.value == 2.0
+        assert setpoint.heading == pytest.approx(0.0), 'REP-103 yaw pi/2 (north) is NED heading 0'
+    finally:
+        node.destroy_node()
+
+
+def test_nothing_is_commanded_before_a_setpoint_and_the_sensors(ros_init: Callable[..., None]) -> None:
+    node = make(ros_init)
+    sent: list[Any] = []
+    node._gait_pub.publish = sent.append
+    try:
+        node._tick()
+        node._on_setpoint(AutopilotSetpoint(mode=0, value=3.0, heading=0.0, speed=0.5))
+        node._tick()
+        assert sent == [], 'no depth or attitude yet: another command source keeps the robot'
+        node._pilot.on_depth(0.0, 3.0)
+        node._pilot.on_attitude(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        node._tick()
+        assert len(sent) == 1
+        assert sent[0].enable
+        assert sent[0].frequency == pytest.approx(node._pilot._speed_map.frequency(0.5))
+    finally:
+        node.destroy_node()
