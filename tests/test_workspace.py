@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / 'src'
 PYTHON_PACKAGES = ('shark_description', 'shark_sim', 'shark_control', 'shark_backend', 'shark_bag',
                    'shark_types')
-EXECUTABLES = {'shark_description': ['urdf'], 'shark_sim': ['reproduce', 'calibrate', 'launch'],
+EXECUTABLES = {'shark_description': ['urdf'], 'shark_sim': ['reproduce', 'calibrate', 'turning', 'launch'],
                'shark_bag': ['repair']}
 NODES = {'shark_sim': ['sim_node', 'mission_node'], 'shark_control': ['gait_node', 'barycenter_node'],
          'shark_bag': ['recorder_node']}

@@ -24,6 +24,7 @@ setup(
         'console_scripts': [
             'reproduce = shark_sim.reproduce:main',
             'calibrate = shark_sim.calibrate:main',
+            'turning = shark_sim.turning:main',
             'sim_node = shark_sim.sim_node:main',
             'mission_node = shark_sim.mission:main',
             'launch = shark_sim.launcher:main',

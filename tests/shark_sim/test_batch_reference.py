@@ -30,7 +30,8 @@ DURATION = 1.0
 def reference(params: SharkParameters, case: Case) -> np.ndarray:
     """The case's sampled states (S, 12), stepped one vehicle at a time."""
     if case.link_length is not None:
-        params = dataclasses.replace(params, tail=dataclasses.replace(params.tail, link_length=case.link_length))
+        emulator = dataclasses.replace(params.formulations.emulator, link_length=case.link_length)
+        params = dataclasses.replace(params, formulations=dataclasses.replace(params.formulations, emulator=emulator))
     law = gait.law_vector(params.gait, params.joint_servo)
     limits = np.vstack([servo.limits(params.joint_servo, 3), servo.limits(params.fin_servo, 2)])
     command = np.array([case.frequency, case.offset, 1.0])

@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from shark_description.parameters import SharkParameters
+from shark_description.parameters import FormulationName, SharkParameters
 from shark_sim.calibrate import cruise_speeds
-from shark_sim.figures import FIGURES
+from shark_sim.figures import COMPARISON_FIGURE, FIGURES
 from shark_sim.reproduce import ExperimentError, default_experiment_file, load_experiments
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
@@ -25,6 +25,9 @@ def by_frequency(rows: list[dict[str, Any]], along: str) -> dict[float, list[dic
     """Rows grouped by frequency, each group sorted by ``along``."""
     return {f: sorted((r for r in rows if r['frequency_hz'] == f), key=lambda r: r[along])
             for f in sorted({r['frequency_hz'] for r in rows})}
+
+
+FORMULATIONS = ('paper', 'emulator')
 
 
 @pytest.fixture(scope='module')
@@ -38,21 +41,28 @@ def reproduction(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[s
 
 @pytest.mark.slow
 def test_writes_every_artefact_and_says_where(reproduction: tuple[Path, dict[str, Any], str]) -> None:
-    out, _, stdout = reproduction
+    out, result, stdout = reproduction
     assert f'{out}/metrics.json' in stdout
-    for name in FIGURES:
-        data = (out / name).read_bytes()
-        assert data.startswith(PNG_MAGIC), name
-        assert len(data) > 10_000, f'{name} looks empty'
+    assert set(result) == {*FORMULATIONS, 'run'}
+    for formulation in FORMULATIONS:
+        six_dof = bool(result[formulation]['six_dof'])
+        for name in FIGURES if six_dof else FIGURES[:-1]:
+            data = (out / formulation / name).read_bytes()
+            assert data.startswith(PNG_MAGIC), name
+            assert len(data) > 10_000, f'{name} looks empty'
+    assert (out / COMPARISON_FIGURE).read_bytes().startswith(PNG_MAGIC)
     table = (out / 'comparison.md').read_text(encoding='utf-8')
+    assert '| quantity | paper | `paper` formulation | `emulator` formulation | why they differ |' in table
     assert '| cruise speed at 1.2 Hz, offset 0 | 1.05 m/s |' in table
     assert 'Why the turning results differ' in table
+    assert 'The level-cruise point' in table
 
 
 @pytest.mark.slow
-def test_calibrated_cruise_speed(reproduction: tuple[Path, dict[str, Any], str]) -> None:
+@pytest.mark.parametrize('formulation', FORMULATIONS)
+def test_calibrated_cruise_speed(reproduction: tuple[Path, dict[str, Any], str], formulation: str) -> None:
     _, result, _ = reproduction
-    top = max(result['surge'], key=lambda r: r['frequency_hz'])
+    top = max(result[formulation]['surge'], key=lambda r: r['frequency_hz'])
     assert top['frequency_hz'] == 1.2
     assert top['steady_speed_m_s'] == pytest.approx(1.05, rel=0.03)
     assert top['settled']
@@ -61,45 +71,52 @@ def test_calibrated_cruise_speed(reproduction: tuple[Path, dict[str, Any], str])
 @pytest.mark.slow
 def test_time_to_cruise(reproduction: tuple[Path, dict[str, Any], str]) -> None:
     _, result, _ = reproduction
-    top = max(result['surge'], key=lambda r: r['frequency_hz'])
+    top = max(result['emulator']['surge'], key=lambda r: r['frequency_hz'])
     assert 5.0 <= top['time_to_95_s'] <= 12.0
 
 
 @pytest.mark.slow
-def test_speed_linear_in_frequency(reproduction: tuple[Path, dict[str, Any], str]) -> None:
+@pytest.mark.parametrize('formulation', FORMULATIONS)
+def test_speed_linear_in_frequency(reproduction: tuple[Path, dict[str, Any], str], formulation: str) -> None:
     _, result, _ = reproduction
-    rows = [r for r in result['speed'] if r['offset_deg'] == 0.0]
+    rows = [r for r in result[formulation]['speed'] if r['offset_deg'] == 0.0]
     assert min(r['frequency_hz'] for r in rows) == 0.2
     assert max(r['frequency_hz'] for r in rows) == 1.2
     assert all(r['settled'] for r in rows)
-    lin0 = next(r for r in result['speed_linearity'] if r['offset_deg'] == 0.0)
+    lin0 = next(r for r in result[formulation]['speed_linearity'] if r['offset_deg'] == 0.0)
     assert lin0['r2'] >= 0.99
 
 
 @pytest.mark.slow
-def test_offset_lowers_speed(reproduction: tuple[Path, dict[str, Any], str]) -> None:
+@pytest.mark.parametrize('formulation', FORMULATIONS)
+def test_offset_lowers_speed(reproduction: tuple[Path, dict[str, Any], str], formulation: str) -> None:
     _, result, _ = reproduction
-    for f, rows in by_frequency(result['speed'], 'offset_deg').items():
+    for f, rows in by_frequency(result[formulation]['speed'], 'offset_deg').items():
         speeds = [r['mean_speed_m_s'] for r in rows]
         assert speeds == sorted(speeds, reverse=True), f
 
 
 @pytest.mark.slow
-def test_turning_radius_falls_with_offset(reproduction: tuple[Path, dict[str, Any], str]) -> None:
+@pytest.mark.parametrize('formulation', FORMULATIONS)
+def test_turning_radius_falls_with_offset(reproduction: tuple[Path, dict[str, Any], str], formulation: str) -> None:
     _, result, _ = reproduction
-    for f, rows in by_frequency(result['turning'], 'offset_deg').items():
+    for f, rows in by_frequency(result[formulation]['turning'], 'offset_deg').items():
         radii = [r['radius_m'] for r in rows]
         assert all(b < a for a, b in itertools.pairwise(radii)), (f, radii)
-        # The circle fit and the ratio of mean speed to mean yaw rate describe the same turn.
+        # The circle fit and the ratio of mean speed to mean yaw rate describe the same turn; the paper's long
+        # tail yaws so much within a beat that its fit needs a quarter circle of the 30 s after fit_from_s.
         for row in rows:
-            assert row['radius_m'] == pytest.approx(row['radius_from_rates_m'], rel=0.05)
+            arc = row['speed_m_s'] * 30.0
+            if formulation == 'emulator' or arc > 0.5 * math.pi * row['radius_m']:
+                assert row['radius_m'] == pytest.approx(row['radius_from_rates_m'], rel=0.05)
             assert row['yaw_rate_deg_s'] < 0.0, 'positive offset turns to port'
 
 
 @pytest.mark.slow
-def test_fins_dive(reproduction: tuple[Path, dict[str, Any], str]) -> None:
+@pytest.mark.parametrize('formulation', FORMULATIONS)
+def test_fins_dive(reproduction: tuple[Path, dict[str, Any], str], formulation: str) -> None:
     _, result, _ = reproduction
-    for rows in by_frequency(result['diving'], 'fin_angle_deg').values():
+    for rows in by_frequency(result[formulation]['diving'], 'fin_angle_deg').values():
         velocity = [r['diving_velocity_m_s'] for r in rows]
         assert velocity == sorted(velocity), 'more fin, faster dive'
         assert velocity[0] < 0.0, 'fins at 0 deg rise slowly (C_L(0) < 0)'
@@ -107,9 +124,20 @@ def test_fins_dive(reproduction: tuple[Path, dict[str, Any], str]) -> None:
 
 
 @pytest.mark.slow
-def test_spiral_descends_while_turning(reproduction: tuple[Path, dict[str, Any], str]) -> None:
+def test_paper_fins_dive_faster_than_the_emulators(reproduction: tuple[Path, dict[str, Any], str]) -> None:
+    # The geometric fin angle keeps its lift however fast the shark sinks; the local angle of attack loses atan(w/u).
     _, result, _ = reproduction
-    spiral = result['spiral']
+    for paper, emulator in zip(result['paper']['diving'], result['emulator']['diving'], strict=True):
+        assert (paper['frequency_hz'], paper['fin_angle_deg']) == (emulator['frequency_hz'], emulator['fin_angle_deg'])
+        if paper['fin_angle_deg'] >= 20.0:
+            assert paper['diving_velocity_m_s'] > emulator['diving_velocity_m_s'], paper
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('formulation', FORMULATIONS)
+def test_spiral_descends_while_turning(reproduction: tuple[Path, dict[str, Any], str], formulation: str) -> None:
+    _, result, _ = reproduction
+    spiral = result[formulation]['spiral']
     assert spiral['descent_rate_m_s'] > 0.0
     assert spiral['yaw_rate_deg_s'] < 0.0
     assert math.isfinite(spiral['radius_m'])
@@ -118,26 +146,47 @@ def test_spiral_descends_while_turning(reproduction: tuple[Path, dict[str, Any],
 @pytest.mark.slow
 def test_attitude_bounded_in_six_dof(reproduction: tuple[Path, dict[str, Any], str]) -> None:
     _, result, _ = reproduction
-    rows = result['six_dof']
-    cases = len(result['surge']) + len(result['speed']) + len(result['turning']) + len(result['diving']) + 1
+    emulator = result['emulator']
+    rows = emulator['six_dof']
+    cases = (len(emulator['surge']) + len(emulator['speed']) + len(emulator['turning']) + len(emulator['diving'])
+             + 1 + 1)  # the spiral and the level cruise
     assert len(rows) == cases
     for row in rows:
         assert row['finite'], row['case']
-        assert row['max_abs_pitch_deg'] < 40.0, row
-        assert row['max_abs_roll_deg'] < 10.0, row
+        assert row['max_abs_pitch_deg'] < 30.0, row
+        assert row['max_abs_roll_deg'] < 5.0, row
     # Diving with the fins pitches nose down in 6-DOF: no control reversal.
     dive = next(r for r in rows if r['case'].startswith('diving/') and r['case'].endswith('_a30'))
     assert dive['final_pitch_deg'] < 0.0
+    assert result['paper']['six_dof'] == [], 'the paper froze roll and pitch; its formulation runs so only'
+
+
+@pytest.mark.slow
+def test_level_cruise_trimmed_is_faster_than_the_calibration(reproduction: tuple[Path, dict[str, Any], str]) -> None:
+    # The drag fit is lower at the zero-lift 5.6 deg than at 0 deg: the trimmed cruise is faster, and level.
+    _, result, _ = reproduction
+    for formulation in FORMULATIONS:
+        calibrated = max(result[formulation]['surge'], key=lambda r: r['frequency_hz'])['steady_speed_m_s']
+        for row in result[formulation]['level_cruise']:
+            assert row['fin_angle_deg'] == pytest.approx(5.61, abs=0.01)
+            assert row['speed_m_s'] > 1.05 * calibrated, (formulation, row)
+            assert abs(row['depth_rate_m_s']) < 0.05, (formulation, row)
 
 
 @pytest.mark.slow
 def test_calibration_reproduces_the_yaml_value(params: SharkParameters) -> None:
     exp = load_experiments(default_experiment_file(), params)
-    length = params.tail.link_length
-    speeds = cruise_speeds(params, [length * 0.97, length, length * 1.03], params.gait.max_frequency,
-                           exp.duration, exp.dt, exp.sample_period, exp.average_periods)
+    settings = (params.gait.max_frequency, exp.duration, exp.dt, exp.sample_period, exp.average_periods)
+    length = params.formulations.emulator.link_length
+    speeds = cruise_speeds(params, [length * 0.97, length, length * 1.03], *settings)
     assert speeds[1] == pytest.approx(1.05, abs=0.002), 'the YAML value is the calibrated one'
     assert np.all(np.diff(speeds) > 0.0)
+    # The paper's model never reaches 1.05 m/s; its YAML value is the fastest, within 3 % of it.
+    length = params.formulations.paper.link_length
+    speeds = cruise_speeds(params, [length * 0.97, length, length * 1.03], *settings,
+                           formulation=FormulationName.PAPER)
+    assert speeds[1] == pytest.approx(1.05, rel=0.03)
+    assert speeds[1] > max(speeds[0], speeds[2])
 
 
 def test_experiment_file_errors_name_the_key(params: SharkParameters, tmp_path: Path) -> None:

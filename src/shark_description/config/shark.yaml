@@ -146,3 +146,34 @@ altimeter:
   latency: {value: 50.0, unit: ms, source: "chosen: processing after the echo"}
   x: {value: 0.30, unit: m, source: "chosen: sensor cabin, looking down"}
   z: {value: 0.12, unit: m, source: "chosen: on the belly of the hull"}
+
+# The tail in the oncoming flow and the speed scaling of the hull's derivatives: the candidate
+# turning physics of docs/turning.md. A formulation uses each only where its switch says so.
+tail_flow:
+  cross_flow_drag: {value: 1.17, unit: "1", source: "Hoerner, Fluid-Dynamic Drag (1965), ch. 3: a flat plate of aspect ratio near 1 broadside to the flow has C_D about 1.17 (1.98 in two dimensions); the links' lateral areas follow from their added masses (pi rho h^2 L / 4 per link), the caudal fin's from its chord and height as a triangle"}
+  reference_speed: {value: 1.0, unit: m/s, source: "chosen: the speed Table 2's linear derivatives are read at, the paper's CFD inflow speed (its fin fits are at 1 m/s); the table does not state its own"}
+
+# Two named formulations of the one implementation (model notes sections 3-5; docs/turning.md).
+# paper: the equations as published with the errata fixed, run with the paper's frozen degrees of
+# freedom; emulator: the simulator's physics, bounded in 6-DOF. Each has its own calibrated link length.
+formulations:
+  paper:
+    fin_local_flow: {value: false, source: "paper: alpha_pi 'represents the angle of pectoral fin', the geometric angle"}
+    fin_rest_drag_in_hull: {value: false, source: "paper: Table 2 computed 'neglecting the effects of pectoral fins', so the fins add their whole C_D(alpha)"}
+    stabilizer: {value: false, source: "paper: no aft lifting surface"}
+    free_surface: {value: false, source: "paper: always submerged"}
+    six_dof: {value: false, source: "paper: horizontal cases in surge-sway-yaw, vertical ones with roll and pitch frozen; unstable in pitch in 6-DOF (model notes section 3)"}
+    tail_cross_flow: {value: false, source: "paper: Lighthill reactive force alone"}
+    tail_trailing_edge: {value: false, source: "paper: Lighthill reactive force alone"}
+    speed_scaled_derivatives: {value: false, source: "paper: Table 2's constant derivatives"}
+    link_length: {value: 0.3449, unit: m, source: "calibrated (shark-calibrate --formulation paper --closest --longest 0.6): with the fins' whole rest drag no link length reaches 1.05 m/s at 1.2 Hz (offset 0, surge-sway-yaw, fins at 0 deg); this one gives the fastest, 1.037 m/s, within 1.2 % of it. Three such links are longer than the robot: the published equations do not reach their own figure with a tail that fits"}
+  emulator:
+    fin_local_flow: {value: true, source: "chosen: a fin meets the flow at its angle minus the local flow angle, which keeps the 6-DOF pitch stable (model notes section 5)"}
+    fin_rest_drag_in_hull: {value: true, source: "chosen: the emulator reads Table 2 as whole-robot figures with the fins at rest"}
+    stabilizer: {value: true, source: "chosen: the aft lifting surface that gives the positive static margin (stabilizer.span)"}
+    free_surface: {value: true, source: "chosen: a rising shark floats awash instead of leaving the water"}
+    six_dof: {value: true, source: "model notes section 3: the emulator runs all six degrees of freedom"}
+    tail_cross_flow: {value: false, source: "docs/turning.md"}
+    tail_trailing_edge: {value: false, source: "docs/turning.md"}
+    speed_scaled_derivatives: {value: false, source: "docs/turning.md"}
+    link_length: {value: 0.1408, unit: m, source: "calibrated (shark-calibrate --formulation emulator); equals tail.link_length, which the URDF draws"}

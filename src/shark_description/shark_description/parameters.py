@@ -18,6 +18,7 @@ import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
+from enum import Enum
 from pathlib import Path
 from typing import Any, TypeVar, cast, get_type_hints
 
@@ -158,6 +159,55 @@ class Stabilizer:
 
 
 @dataclass(frozen=True)
+class TailFlow:
+    """The tail's terms in the oncoming flow and the derivatives' speed scaling (docs/turning.md).
+
+    Each is used only by a formulation that switches it on.
+    """
+
+    cross_flow_drag: float = _spec(D.DIMENSIONLESS, 0.0, 3.0)
+    reference_speed: float = _spec(D.VELOCITY, 0.05, 5.0)
+
+
+@dataclass(frozen=True)
+class Formulation:
+    """One named formulation of the equations: the switches of the one implementation, and its calibration.
+
+    ``paper`` is the paper's model with its errata fixed, ``emulator`` the physics
+    the simulator runs (model notes sections 3-5; docs/turning.md).
+    """
+
+    fin_local_flow: bool  # the fins' fit takes the local angle of attack, not the fin angle
+    fin_rest_drag_in_hull: bool  # the hull's derivatives hold the fins' drag at rest: fins add C_D(a) - C_D(0)
+    stabilizer: bool  # the aft horizontal lifting surface
+    free_surface: bool  # buoyancy of the submerged share of the hull
+    six_dof: bool  # bounded in 6-DOF; without, it runs only with the paper's frozen degrees of freedom
+    tail_cross_flow: bool  # resistive cross-flow drag of the tail links and caudal fin
+    tail_trailing_edge: bool  # Lighthill's large-amplitude trailing-edge momentum flux
+    speed_scaled_derivatives: bool  # linear sway, heave, pitch and yaw derivatives scale with speed
+    link_length: float = _spec(D.LENGTH, 0.02, 1.0)  # its own calibrated tail link length
+
+
+class FormulationName(Enum):
+    """The formulations of the parameter set."""
+
+    PAPER = 'paper'
+    EMULATOR = 'emulator'
+
+
+@dataclass(frozen=True)
+class Formulations:
+    """The paper's model as published (errata fixed) and the emulator's."""
+
+    paper: Formulation
+    emulator: Formulation
+
+    def get(self, name: FormulationName) -> Formulation:
+        """The formulation called ``name``."""
+        return self.paper if name is FormulationName.PAPER else self.emulator
+
+
+@dataclass(frozen=True)
 class Barycenter:
     """Stepper, lead screw and movable weight (section 7)."""
 
@@ -266,9 +316,22 @@ class SharkParameters:
     imu: Imu
     depth_sensor: DepthSensor
     altimeter: Altimeter
+    tail_flow: TailFlow
+    formulations: Formulations
 
 
 T = TypeVar('T')
+
+
+def _switch_value(key: str, entry: object) -> bool:
+    """A ``{value: true|false, source: ...}`` switch."""
+    if not isinstance(entry, dict) or set(entry) != {'value', 'source'}:
+        raise ParameterError(key, 'expected a mapping with exactly value (true or false) and source')
+    if not isinstance(entry['value'], bool):
+        raise ParameterError(key, f'expected true or false, got {entry["value"]!r}')
+    if not str(entry['source']).strip():
+        raise ParameterError(key, 'empty source: say why the switch is set so')
+    return bool(entry['value'])
 
 
 def _entry_value(key: str, entry: object, spec: dict[str, Any]) -> float | tuple[float, ...]:
@@ -333,6 +396,8 @@ def _build(cls: type[T], data: object, prefix: str) -> T:
         hint = hints[name]
         if dataclasses.is_dataclass(hint):
             kwargs[name] = _build(cast(type, hint), data[name], key)
+        elif hint is bool:
+            kwargs[name] = _switch_value(key, data[name])
         else:
             kwargs[name] = _entry_value(key, data[name], dict(fld.metadata))
     return cls(**kwargs)
@@ -359,6 +424,11 @@ def _check_consistency(params: SharkParameters) -> None:
     if params.rigid_body.hull_width + 2 * fin.span > params.rigid_body.width + 1e-9:
         msg = 'hull_width + 2 span exceeds rigid_body.width'
         raise ParameterError('pectoral_fins.span', msg)
+    emulator = params.formulations.emulator
+    if emulator.link_length != params.tail.link_length:
+        msg = (f'{emulator.link_length:g} m differs from tail.link_length {params.tail.link_length:g} m, '
+               'the robot the emulator runs and the URDF draws')
+        raise ParameterError('formulations.emulator.link_length', msg)
 
 
 def parameters_from_dict(data: object) -> SharkParameters:

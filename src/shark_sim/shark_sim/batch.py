@@ -21,7 +21,7 @@ from numba import njit, prange
 from numpy.typing import NDArray
 
 from shark_control import gait
-from shark_description.parameters import SharkParameters
+from shark_description.parameters import FormulationName, SharkParameters
 from shark_sim import servo
 from shark_sim.model import dynamics as dyn
 from shark_sim.model.vehicle import DofSet, pack
@@ -52,6 +52,7 @@ class Case:
         initial_depth: Depth of the CG at the start, m; deep enough by default that
             no experiment reaches the surface.
         actuation: Kinematic joints (the paper's model) or the graph's servo path.
+        formulation: Which of the parameter set's formulations the case runs.
 
     """
 
@@ -64,6 +65,7 @@ class Case:
     link_length: float | None = None
     initial_depth: float = 10.0
     actuation: Actuation = Actuation.KINEMATIC
+    formulation: FormulationName = FormulationName.EMULATOR
 
 
 @dataclass(frozen=True)
@@ -190,7 +192,7 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
     frame = np.array([frame_steps if case.actuation is Actuation.SERVO else 0 for case in cases], dtype=np.int64)
     servo_limits = np.vstack([servo.limits(params.joint_servo, 3), servo.limits(params.fin_servo, 2)])
     n = len(cases)
-    prm = np.stack([pack(params, case.link_length) for case in cases])
+    prm = np.stack([pack(params, case.link_length, case.formulation) for case in cases])
     commands = np.array([[case.frequency, case.offset, 1.0] for case in cases])
     fins = np.array([[case.fin_angle, case.fin_angle] for case in cases])
     x_w = np.array([case.weight_position for case in cases])
@@ -213,3 +215,78 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
                 progress(k / n_samples)
     t = np.arange(n_samples + 1, dtype=np.float64) * sample_period
     return Trajectories(t=t, x=samples, cases=tuple(cases))
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One leg of a schedule: commands held for ``duration`` s (frequency Hz, offset and fins rad, weight m).
+
+    ``enable`` False holds the tail still, as a disabled gait node does.
+    """
+
+    duration: float
+    frequency: float = 0.0
+    offset: float = 0.0
+    fin_angle: float = 0.0
+    weight_position: float = 0.0
+    enable: bool = True
+
+
+def simulate_legs(params: SharkParameters, legs: Sequence[Leg], initial_depth: float, dt: float = 1e-3,
+                  weight_period: float = 0.01, dofs: DofSet = DofSet.FULL,
+                  formulation: FormulationName = FormulationName.EMULATOR) -> Trajectories:
+    """One shark through consecutive legs on the node graph's actuation, sampled every ``weight_period`` s.
+
+    The model's side of a mission: the gait law sampled once per servo frame into
+    the servo model (Actuation.SERVO), the fins through their servos, and the
+    movable weight on the barycenter device's stepper (homing at power-up, then each
+    leg's target), updated every ``weight_period`` s as the barycenter node does.
+    The state, the gait's phase and the servos carry over from leg to leg.
+
+    Raises:
+        ValueError: a step or period that does not divide the servo frame and the legs.
+
+    """
+    from shark_control import stepper  # noqa: PLC0415 - only the schedule needs the device model
+
+    steps_per_sample = round(weight_period / dt)
+    frame_steps = round(1.0 / (params.joint_servo.update_rate * dt))
+    if steps_per_sample < 1 or abs(steps_per_sample * dt - weight_period) > 1e-9 or frame_steps < 1:
+        msg = f'weight_period: must be a whole number of {dt} s steps, got {weight_period} s'
+        raise ValueError(msg)
+    samples_per_leg = [round(leg.duration / weight_period) for leg in legs]
+    n_samples = sum(samples_per_leg)
+    prm = pack(params, formulation=formulation)[np.newaxis]
+    servo_limits = np.vstack([servo.limits(params.joint_servo, 3), servo.limits(params.fin_servo, 2)])
+    law = gait.law_vector(params.gait, params.joint_servo)
+    states = np.zeros((1, dyn.N_STATE))
+    states[0, 2] = initial_depth
+    gait_states = np.zeros((1, gait.N_GAIT_STATE))
+    servos = servo.at_rest(5)[np.newaxis].copy()
+    mask = dofs.mask[np.newaxis]
+    frame = np.array([frame_steps], dtype=np.int64)
+    samples = np.empty((1, n_samples + 1, dyn.N_STATE))
+    samples[:, 0] = states
+    config = stepper.StepperConfig.from_parameters(params.barycenter)
+    device = stepper.power_up(config)
+    pending: float | None = None
+    sample = 0
+    for leg, count in zip(legs, samples_per_leg, strict=True):
+        commands = np.array([[leg.frequency, leg.offset, 1.0 if leg.enable else 0.0]])
+        fins = np.array([[leg.fin_angle, leg.fin_angle]])
+        pending = leg.weight_position
+        end = sample + count
+        while sample < end:
+            if pending is not None and device.mode is not stepper.StepperMode.HOMING:
+                device = stepper.with_target(device, config, pending)
+                pending = None
+            x_w = np.array([device.position_m(config)])
+            # While the weight rests, the rest of the leg is one call; while it moves, one weight period.
+            span = 1 if device.moving() or pending is not None else end - sample
+            _advance(states, gait_states, servos, prm, commands, law, fins, x_w, mask, servo_limits, frame,
+                     sample * steps_per_sample, dt, steps_per_sample, samples, sample + 1, sample + 1 + span)
+            for _ in range(span):
+                device = stepper.update(device, config, weight_period)
+            sample += span
+    t = np.arange(n_samples + 1, dtype=np.float64) * weight_period
+    return Trajectories(t=t, x=samples, cases=(Case('legs', 0.0, dofs=dofs, formulation=formulation),))

@@ -45,7 +45,7 @@ def _series(rows: list[dict[str, Any]], key: str, x: str, y: str) -> dict[float,
 
 
 def write_all(out_dir: Path, traj: Trajectories, result: dict[str, Any]) -> list[Path]:
-    """Write every figure into ``out_dir``; returns their paths."""
+    """Write every figure into ``out_dir``; returns their paths (no 6-DOF one where no case ran in 6-DOF)."""
     t = traj.t
     paths = [out_dir / name for name in FIGURES]
 
@@ -115,6 +115,8 @@ def write_all(out_dir: Path, traj: Trajectories, result: dict[str, Any]) -> list
     _save(fig, paths[6])
 
     rows = result['six_dof']
+    if not rows:  # a formulation run only with the paper's frozen degrees of freedom
+        return paths[:-1]
     fig, ax = plt.subplots(figsize=(8, 4))
     index = np.arange(len(rows))
     ax.bar(index - 0.2, [r['max_abs_pitch_deg'] for r in rows], 0.4, label='max |pitch|')
@@ -126,3 +128,33 @@ def write_all(out_dir: Path, traj: Trajectories, result: dict[str, Any]) -> list
     ax.grid(alpha=0.3, axis='y')
     _save(fig, paths[7])
     return paths
+
+
+COMPARISON_FIGURE = 'formulations_compared.png'
+
+
+def write_comparison(path: Path, results: dict[str, dict[str, Any]]) -> Path:
+    """One figure setting the formulations side by side: speed, turning radius, diving velocity."""
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    styles = ('-', '--', ':')
+    for style, (name, result) in zip(styles, results.items(), strict=False):
+        rows = [r for r in result['speed'] if r['offset_deg'] == 0.0]
+        f, v = _series(rows, 'offset_deg', 'frequency_hz', 'mean_speed_m_s')[0.0]
+        axes[0].plot(f, v, 'o' + style, label=name)
+        turns = _series(result['turning'], 'frequency_hz', 'offset_deg', 'radius_body_lengths')
+        for freq in (min(turns), max(turns)):
+            o, radius = turns[freq]
+            axes[1].semilogy(o, radius, 'o' + style, label=f'{name}, {freq:g} Hz')
+        dives = _series(result['diving'], 'frequency_hz', 'fin_angle_deg', 'diving_velocity_m_s')
+        a, w = dives[max(dives)]
+        axes[2].plot(a, w, 'o' + style, label=f'{name}, {max(dives):g} Hz')
+    axes[0].set(xlabel='frequency (Hz)', ylabel='mean speed (m/s)', title='Cruise, offset 0')
+    axes[1].set(xlabel='offset (deg)', ylabel='turning radius (body lengths)', title='Turning radius')
+    axes[1].axhline(1.4, color='k', lw=0.6, ls='-.', label='paper: 1.4 BL (0.2 Hz, 12 deg)')
+    axes[2].set(xlabel='pectoral fin angle (deg)', ylabel='diving velocity (m/s, + down)',
+                title='Diving, roll and pitch frozen')
+    for ax in axes:
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    _save(fig, path)
+    return path

@@ -38,6 +38,8 @@ from shark_backend import (
     run_node,
 )
 from shark_control.commands import COMMAND_QOS
+from shark_description.parameters import SharkParameters, load_parameters
+from shark_sim.batch import Leg, simulate_legs
 
 GaitCommand = message('shark_interfaces/msg/GaitCommand')
 BarycenterCommand = message('shark_interfaces/msg/BarycenterCommand')
@@ -60,6 +62,20 @@ class Phase:
     yaw_rates: list[float] = field(default_factory=list)
     depths: list[float] = field(default_factory=list)
 
+
+@dataclass(frozen=True)
+class Figures:
+    """A phase's summary figures: mean speed (m/s) and yaw rate (deg/s, REP-103: port positive), depth change (m)."""
+
+    speed: float
+    yaw_rate: float
+    depth_change: float
+
+
+# Speeds and yaw rates are averaged from this long after a phase's start (s).
+SETTLE = 5.0
+# The simulator's initial_depth in its params file (config/shark.yaml of shark_sim), m.
+MODEL_INITIAL_DEPTH = 5.0
 
 # Cruise and turn hold depth with the fins at their zero-lift angle, -C_L(0)/C_L' = 5.6 deg.
 TRIM_DEG = 5.6
@@ -86,6 +102,9 @@ class MissionNode(Node):
         self._weight = self.create_publisher(BarycenterCommand, 'barycenter/command', COMMAND_QOS)
         self.create_subscription(Odometry, 'odom', self._on_odom, 10)
         self.create_subscription(PoseWithCovarianceStamped, 'depth/pose', self._on_depth, qos_profile_sensor_data)
+        self.declare_parameter('model_initial_depth', MODEL_INITIAL_DEPTH, ParameterDescriptor(
+            description="the simulator's initial depth, m, for the batch model's figures beside the measured ones",
+            floating_point_range=[FloatingPointRange(from_value=0.5, to_value=100.0, step=0.0)]))
         self.declare_parameter('start_delay', 3.0, ParameterDescriptor(
             description='ROS time to wait before the first phase, s (lets subscribers such as a recorder match)',
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=600.0, step=0.0)]))
@@ -109,7 +128,7 @@ class MissionNode(Node):
 
     def _on_odom(self, msg: Any) -> None:
         running = self._phase_at(msg.header.stamp)
-        if running is not None and running[1] > 5.0:
+        if running is not None and running[1] > SETTLE:
             twist = msg.twist.twist
             running[0].speeds.append(math.hypot(twist.linear.x, twist.linear.y))
             running[0].yaw_rates.append(twist.angular.z)
@@ -150,7 +169,9 @@ class MissionNode(Node):
             self._send(self._sent)
             self._sent += 1
         if now >= self._starts[-1]:
-            for line in summary(self._phases):
+            model = model_figures(self._phases, self._start_delay, load_parameters(),
+                                  float(self.get_parameter('model_initial_depth').value))
+            for line in summary(self._phases, model):
                 print(line, flush=True)
             request_stop()
 
@@ -176,18 +197,52 @@ class MissionNode(Node):
         self._weight.publish(weight)
 
 
-def summary(phases: list[Phase]) -> list[str]:
-    """One line per phase: mean speed and yaw rate after 5 s, depth change."""
-    lines = ['mission summary (speeds and yaw rates after the first 5 s of each phase):']
+def model_figures(phases: list[Phase], start_delay: float, params: SharkParameters,
+                  initial_depth: float = MODEL_INITIAL_DEPTH) -> list[Figures]:
+    """The batch model's figures for each phase of the same schedule, measured the same way.
+
+    One shark through the phases on the graph's actuation (servo frames, servo
+    model, the barycenter stepper), after ``start_delay`` s with the gait off, in
+    6-DOF with the emulator's formulation: what the node graph should print.
+    """
+    legs = [Leg(start_delay, enable=False)]
+    legs += [Leg(p.duration, p.frequency, math.radians(p.offset_deg), math.radians(p.fin_deg), p.weight)
+             for p in phases]
+    traj = simulate_legs(params, legs, initial_depth)
+    x = traj.x[0]
+    out = []
+    start = start_delay
     for phase in phases:
+        end = start + phase.duration
+        window = (traj.t > start + SETTLE) & (traj.t < end)
+        first, last = np.searchsorted(traj.t, [start, end])
+        last = min(int(last), len(traj.t) - 1)
+        speed = float(np.mean(np.hypot(x[window, 6], x[window, 7]))) if window.any() else math.nan
+        yaw = -math.degrees(float(np.mean(x[window, 11]))) if window.any() else math.nan  # FRD r to FLU
+        out.append(Figures(speed, yaw, float(x[last, 2] - x[int(first), 2])))
+        start = end
+    return out
+
+
+def summary(phases: list[Phase], model: list[Figures] | None = None) -> list[str]:
+    """One line per phase: mean speed and yaw rate after 5 s, depth change; the model's beside each."""
+    lines = ['mission summary (speeds and yaw rates after the first 5 s of each phase'
+             + ('; the batch model\'s figure for the same phase in brackets):' if model else '):')]
+    for i, phase in enumerate(phases):
         if not phase.started:
             lines.append(f'  {phase.name:8s} {phase.duration:5.1f} s  not run: its commands had no subscriber')
             continue
         speed = float(np.mean(phase.speeds)) if phase.speeds else math.nan
         yaw = math.degrees(float(np.mean(phase.yaw_rates))) if phase.yaw_rates else math.nan
         depth = (phase.depths[-1] - phase.depths[0]) if len(phase.depths) > 1 else math.nan
-        lines.append(f'  {phase.name:8s} {phase.duration:5.1f} s  speed {speed:5.2f} m/s  '
-                     f'yaw rate {yaw:+6.2f} deg/s  depth change {depth:+6.2f} m')
+        if model is None:
+            lines.append(f'  {phase.name:8s} {phase.duration:5.1f} s  speed {speed:5.2f} m/s  '
+                         f'yaw rate {yaw:+6.2f} deg/s  depth change {depth:+6.2f} m')
+        else:
+            m = model[i]
+            lines.append(f'  {phase.name:8s} {phase.duration:5.1f} s  speed {speed:5.2f} m/s ({m.speed:5.2f})  '
+                         f'yaw rate {yaw:+6.2f} deg/s ({m.yaw_rate:+6.2f})  '
+                         f'depth change {depth:+6.2f} m ({m.depth_change:+6.2f})')
     return lines
 
 

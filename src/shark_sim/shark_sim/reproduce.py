@@ -1,10 +1,13 @@
-"""shark-reproduce: the paper's five experiment groups as one batch.
+"""shark-reproduce: the paper's five experiment groups as one batch, in both formulations.
 
 Runs every case of ``config/experiments.yaml`` with the paper's restrictions
 (surge-sway-yaw for the horizontal groups, roll and pitch frozen for the vertical
-ones), and every case again in full 6-DOF to check the attitude stays bounded.
-Writes ``metrics.json``, figures mirroring the paper's Figs. 8-14 and
-``comparison.md`` into the output folder.
+ones) in each formulation of the parameter set (``paper``: the published
+equations, errata fixed; ``emulator``: the simulator's physics), and every case of
+a formulation meant for 6-DOF again in full 6-DOF to check the attitude stays
+bounded. Writes ``metrics.json`` (keyed by formulation), figures mirroring the
+paper's Figs. 8-14 per formulation (``paper/``, ``emulator/``), one figure of the
+two side by side, and the three-way ``comparison.md`` into the output folder.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import math
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +26,7 @@ import numpy as np
 import yaml
 
 from shark_description.errors import ParameterError
-from shark_description.parameters import SharkParameters, load_parameters
+from shark_description.parameters import FormulationName, SharkParameters, load_parameters
 from shark_description.share import share_directory
 from shark_sim import metrics
 from shark_sim.batch import Case, Trajectories, simulate
@@ -35,6 +38,8 @@ PAPER_CRUISE_SPEED = 1.05  # m/s at 1.2 Hz, offset 0 (paper Fig. 8)
 PAPER_CRUISE_TIME = 10.0  # s to reach it, "about 10 s" (paper Fig. 8)
 PAPER_MIN_RADIUS_BL = 1.4  # body lengths at 0.2 Hz, 12 deg offset (paper Fig. 10)
 SIX_DOF = 'six_dof'
+LEVEL = 'level_cruise'
+FORMULATIONS = (FormulationName.PAPER, FormulationName.EMULATOR)
 
 
 class ExperimentError(ValueError):
@@ -119,8 +124,19 @@ def _label(group: str, f: float, offset: float = 0.0, fin: float = 0.0) -> str:
     return f'{group}/f{f:g}_o{math.degrees(offset):g}_a{math.degrees(fin):g}'
 
 
-def build_cases(exp: Experiments) -> list[Case]:
-    """Every case with the paper's restrictions, then each again in 6-DOF."""
+def zero_lift_fin_angle(params: SharkParameters) -> float:
+    """Fin angle (rad) of zero lift, -C_L(0) / C_L': the trim of a level cruise (5.6 deg)."""
+    fin = params.pectoral_fins
+    return -fin.lift_at_zero / fin.lift_slope
+
+
+def build_cases(exp: Experiments, formulation: FormulationName = FormulationName.EMULATOR,
+                six_dof: bool = True, trim: float | None = None) -> list[Case]:
+    """Every case with the paper's restrictions, then (``six_dof``) each again in 6-DOF.
+
+    ``trim`` (rad) adds the level cruise at the top frequency with the fins at that
+    angle, roll and pitch frozen (and in 6-DOF with the rest).
+    """
     horizontal = DofSet.HORIZONTAL
     vertical = DofSet.FROZEN_ROLL_PITCH
     cases = [Case(_label('surge', f), f, dofs=horizontal) for f in exp.surge_frequencies]
@@ -132,8 +148,16 @@ def build_cases(exp: Experiments) -> list[Case]:
               for f in exp.diving_frequencies for a in exp.diving_fin_angles]
     cases.append(Case(_label('spiral', exp.spiral_frequency, exp.spiral_offset, exp.spiral_fin_angle),
                       exp.spiral_frequency, exp.spiral_offset, exp.spiral_fin_angle, dofs=vertical))
-    full = [Case(f'{SIX_DOF}/{c.name}', c.frequency, c.offset, c.fin_angle, DofSet.FULL) for c in cases]
+    if trim is not None:
+        top = max(exp.surge_frequencies)
+        cases.append(Case(_label(LEVEL, top, 0.0, trim), top, 0.0, trim, dofs=vertical))
+    cases = [replace(c, formulation=formulation) for c in cases]
+    full = [replace(c, name=f'{SIX_DOF}/{c.name}', dofs=DofSet.FULL) for c in cases] if six_dof else []
     return cases + full
+
+
+def _subset(traj: Trajectories, first: int, count: int) -> Trajectories:
+    return Trajectories(t=traj.t, x=traj.x[first:first + count], cases=traj.cases[first:first + count])
 
 
 def _group(traj: Trajectories, group: str) -> list[tuple[Case, np.ndarray]]:
@@ -206,6 +230,15 @@ def compute_metrics(traj: Trajectories, exp: Experiments, params: SharkParameter
         'depth_at_end_m': float(x[-1, 2]),
     }
 
+    level = []
+    for case, x in _group(traj, LEVEL) + _group(traj, f'{SIX_DOF}/{LEVEL}'):
+        level.append({'dofs': case.dofs.name.lower(), 'frequency_hz': case.frequency,
+                      'fin_angle_deg': math.degrees(case.fin_angle),
+                      'speed_m_s': metrics.period_mean(t, metrics.horizontal_speed(x), case.frequency, periods),
+                      'depth_rate_m_s': metrics.period_mean(t, metrics.depth_rate(t, x), case.frequency, periods),
+                      'pitch_deg': math.degrees(metrics.period_mean(t, x[:, 4], case.frequency, periods))})
+    out[LEVEL] = level
+
     six_dof = []
     for case, x in _group(traj, SIX_DOF):
         finite = bool(np.all(np.isfinite(x)))
@@ -222,59 +255,154 @@ def _fmt(value: float, digits: int = 2) -> str:
     return 'n/a' if not math.isfinite(value) else f'{value:.{digits}f}'
 
 
-def comparison_table(result: dict[str, Any], params: SharkParameters) -> str:
-    """Markdown comparing our figures with the paper's, with the reasons for gaps."""
-    cruise = max(result['surge'], key=lambda r: r['frequency_hz'])
-    lin0 = next(r for r in result['speed_linearity'] if r['offset_deg'] == 0.0)
-    turns = result['turning']
+def _turn(result: dict[str, Any], frequency: float, offset: float) -> dict[str, Any]:
+    return next(r for r in result['turning'] if r['frequency_hz'] == frequency and r['offset_deg'] == offset)
+
+
+def _dive(result: dict[str, Any], frequency: float, fin: float) -> float:
+    return float(next(r['diving_velocity_m_s'] for r in result['diving']
+                      if r['frequency_hz'] == frequency and r['fin_angle_deg'] == fin))
+
+
+def _level(result: dict[str, Any], dofs: DofSet) -> dict[str, Any] | None:
+    return next((r for r in result[LEVEL] if r['dofs'] == dofs.name.lower()), None)
+
+
+def fin_drag_at(params: SharkParameters, angle: float, speed: float = 1.0) -> float:
+    """Drag (N) of both pectoral fins at ``angle`` (rad) by the paper's fit, at ``speed`` (m/s)."""
+    fin = params.pectoral_fins
+    c_drag = (fin.drag_quadratic * angle + fin.drag_linear) * angle + fin.drag_at_zero
+    return 2.0 * 0.5 * params.environment.rho * fin.area * speed**2 * c_drag
+
+
+def comparison_table(results: dict[str, dict[str, Any]], params: SharkParameters) -> str:
+    """Markdown setting the paper, the ``paper`` formulation and the ``emulator`` one side by side, with reasons."""
+    pap, emu = results[FormulationName.PAPER.value], results[FormulationName.EMULATOR.value]
+    forms = params.formulations
+    both = (pap, emu)
+    cruise = [max(r['surge'], key=lambda row: row['frequency_hz']) for r in both]
+    lin0 = [next(row for row in r['speed_linearity'] if row['offset_deg'] == 0.0) for r in both]
+    turns = emu['turning']
     low_f = min(r['frequency_hz'] for r in turns)
     high_f = max(r['frequency_hz'] for r in turns)
     max_off = max(r['offset_deg'] for r in turns)
-    tight_low = next(r for r in turns if r['frequency_hz'] == low_f and r['offset_deg'] == max_off)
-    tight_high = next(r for r in turns if r['frequency_hz'] == high_f and r['offset_deg'] == max_off)
-    speed_rows = result['speed']
-    top_f = max(r['frequency_hz'] for r in speed_rows)
-    top = {r['offset_deg']: r['mean_speed_m_s'] for r in speed_rows if r['frequency_hz'] == top_f}
-    worst_attitude = max(result[SIX_DOF], key=lambda r: r['max_abs_pitch_deg'])
+    tight_low = [_turn(r, low_f, max_off) for r in both]
+    tight_high = [_turn(r, high_f, max_off) for r in both]
+    top_f = max(r['frequency_hz'] for r in emu['speed'])
+    top = [{row['offset_deg']: row['mean_speed_m_s'] for row in r['speed'] if row['frequency_hz'] == top_f}
+           for r in both]
+    top_off = max(top[0])
+    dive_f = max(r['frequency_hz'] for r in emu['diving'])
+    dive_a = max(r['fin_angle_deg'] for r in emu['diving'])
+    dives = [_dive(r, dive_f, dive_a) for r in both]
+    rises = [_dive(r, dive_f, 0.0) for r in both]
+    spirals = [r['spiral'] for r in both]
+    worst_pitch = max(emu[SIX_DOF], key=lambda r: r['max_abs_pitch_deg'])
+    worst_roll = max(emu[SIX_DOF], key=lambda r: r['max_abs_roll_deg'])
+    hull_drag = -(params.damping.X_u + params.damping.X_uu)  # N at 1 m/s
+    rest_drag = fin_drag_at(params, 0.0)
+    trim = zero_lift_fin_angle(params)
+    trim_delta = fin_drag_at(params, trim) - rest_drag
+    level_paper = _level(pap, DofSet.FROZEN_ROLL_PITCH)
+    level_frozen = _level(emu, DofSet.FROZEN_ROLL_PITCH)
+    level_free = _level(emu, DofSet.FULL)
+
+    def row(quantity: str, paper: str, values: Sequence[str], note: str) -> str:
+        return f'| {quantity} | {paper} | {values[0]} | {values[1]} | {note} |'
+
     lines = [
-        '# Reproduction of the paper\'s experiments',
+        '# Reproduction of the paper\'s experiments: the paper, its model, and the emulator',
         '',
         'Metrics are period-averaged over the last whole gait periods of each run, from the',
         'simulated trajectories. Horizontal groups use surge, sway and yaw only; the vertical',
-        'groups freeze roll and pitch, as the paper did. Tail link length',
-        f'{params.tail.link_length:.4f} m is the one calibrated value (shark-calibrate).',
+        'groups freeze roll and pitch, as the paper did, in both formulations, so the columns',
+        'differ by the physics alone. `paper`: the published equations with the errata fixed',
+        '(fin forces from the geometric fin angle, the fins\' whole drag on top of Table 2,',
+        'the Lighthill reactive tail alone, no stabilizer, no free surface). `emulator`: the',
+        'simulator\'s physics (fins on their local angle of attack adding C_D(a) - C_D(0), the',
+        'aft stabilizer, the free surface), the one that must stay upright in 6-DOF. Each has',
+        'its own calibrated tail link length: '
+        f'`paper` {forms.paper.link_length:.4f} m, `emulator` {forms.emulator.link_length:.4f} m.',
         '',
-        '| quantity | paper | this model | note |',
-        '|---|---|---|---|',
-        f'| cruise speed at {cruise["frequency_hz"]:g} Hz, offset 0 | {PAPER_CRUISE_SPEED} m/s | '
-        f'{_fmt(cruise["steady_speed_m_s"], 3)} m/s | the calibration target |',
-        f'| time to 95 % of cruise speed | about {PAPER_CRUISE_TIME:g} s | '
-        f'{_fmt(cruise["time_to_95_s"], 1)} s | not tuned; follows from the surge mass and drag |',
-        f'| speed linear in frequency (offset 0) | linear | R^2 = {lin0["r2"]:.4f} | '
-        'thrust grows with f^2 and drag with u^2 |',
-        f'| offset lowers speed ({top_f:g} Hz, 0 vs {max(top):g} deg) | a little | '
-        f'{_fmt(top[0.0])} vs {_fmt(top[max(top)])} m/s | the bent tail turns part of the thrust sideways |',
-        f'| smallest turning radius ({low_f:g} Hz, {max_off:g} deg) | {PAPER_MIN_RADIUS_BL} BL | '
-        f'{_fmt(tight_low["radius_body_lengths"])} BL | see below |',
-        f'| radius at {high_f:g} Hz, {max_off:g} deg | larger than at {low_f:g} Hz | '
-        f'{_fmt(tight_high["radius_body_lengths"])} BL | the trend with frequency is reversed, see below |',
-        f'| attitude in 6-DOF (worst case) | not studied (frozen) | '
-        f'{worst_attitude["max_abs_pitch_deg"]:.1f} deg pitch | {worst_attitude["case"]} |',
+        '| quantity | paper | `paper` formulation | `emulator` formulation | why they differ |',
+        '|---|---|---|---|---|',
+        row(f'cruise speed at {cruise[1]["frequency_hz"]:g} Hz, offset 0', f'{PAPER_CRUISE_SPEED} m/s',
+            [f'{_fmt(c["steady_speed_m_s"], 3)} m/s' for c in cruise],
+            'the calibration target of each. The `paper` fins add their rest drag '
+            f'{rest_drag:.2f} N at 1 m/s to the hull\'s {hull_drag:.2f} N; no link length reaches '
+            '1.05 m/s against it, so its calibration takes the fastest, '
+            f'{forms.paper.link_length:.3f} m (three links longer than the robot)'),
+        row('time to 95 % of cruise speed', f'about {PAPER_CRUISE_TIME:g} s',
+            [f'{_fmt(c["time_to_95_s"], 1)} s' for c in cruise],
+            'not tuned; the surge mass is the same, the drag at speed and the tail differ'),
+        row('speed linear in frequency (offset 0)', 'linear', [f'R^2 = {r["r2"]:.4f}' for r in lin0],
+            'thrust grows with f^2 and drag with u^2 in both'),
+        row(f'offset lowers speed ({top_f:g} Hz, 0 vs {top_off:g} deg)', 'a little',
+            [f'{_fmt(t[0.0])} vs {_fmt(t[top_off])} m/s' for t in top],
+            'the bent tail turns part of the thrust sideways'),
+        row(f'turning radius ({low_f:g} Hz, {max_off:g} deg)', f'{PAPER_MIN_RADIUS_BL} BL',
+            [f'{_fmt(t["radius_body_lengths"])} BL' for t in tight_low],
+            'both turn on the reactive tail alone; see below and docs/turning.md'),
+        row(f'turning radius ({high_f:g} Hz, {max_off:g} deg)', f'larger than at {low_f:g} Hz',
+            [f'{_fmt(t["radius_body_lengths"])} BL' for t in tight_high],
+            'reversed in both: the reactive yaw moment grows with f^2, the speed with f'),
+        row(f'yaw rate ({low_f:g} / {high_f:g} Hz, {max_off:g} deg)', 'rises with offset',
+            [f'{_fmt(a["yaw_rate_deg_s"], 1)} / {_fmt(b["yaw_rate_deg_s"], 1)} deg/s'
+             for a, b in zip(tight_low, tight_high, strict=True)],
+            f'the `paper` tail is {forms.paper.link_length / forms.emulator.link_length:.1f} times longer: '
+            'a larger reactive yaw moment'),
+        row(f'diving velocity ({dive_f:g} Hz, fins {dive_a:g} deg)', 'grows with fin angle',
+            [f'{_fmt(d, 3)} m/s' for d in dives],
+            'the `paper` lift keeps the geometric angle however fast the shark sinks; the '
+            '`emulator` fins lose the flow angle atan(w/u) and the stabilizer damps the heave'),
+        row(f'rise with the fins at 0 ({dive_f:g} Hz)', 'slow rise (C_L(0) < 0)', [f'{_fmt(r, 3)} m/s' for r in rises],
+            'lift -0.198 at 0 deg in both; the emulator\'s stabilizer damps the heave'),
+        row('spiral (0.5 Hz, 10 deg, fins 30 deg): descent, radius', 'a descending helix',
+            [f'{_fmt(sp["descent_rate_m_s"], 3)} m/s, {_fmt(sp["radius_m"], 1)} m' for sp in spirals],
+            'as the dive and the turn above'),
+        row('trimmed level cruise (fins at zero lift), roll and pitch frozen', 'not studied',
+            [f'{_fmt(lv["speed_m_s"], 3)} m/s' if lv else 'n/a' for lv in (level_paper, level_frozen)],
+            'see "The level-cruise point" below'),
+        row('attitude in 6-DOF, worst case', 'not studied (frozen)',
+            ['not run: unstable in pitch (model notes section 3)',
+             f'pitch {worst_pitch["max_abs_pitch_deg"]:.1f} deg ({worst_pitch["case"]}), '
+             f'roll {worst_roll["max_abs_roll_deg"]:.1f} deg ({worst_roll["case"]})'],
+            'bounds: 30 deg pitch, 5 deg roll'),
         '',
-        '## Why the turning results differ',
+        '## Why the turning results differ from the paper',
         '',
         'In the published model the offset acts only through the tail\'s reactive force,',
         'whose mean yaw moment grows with the square of the tail-beat frequency, while the',
-        'speed grows about linearly with it. Against the large linear yaw damping N_r the',
+        'speed grows about linearly with it. Against the large constant yaw damping N_r the',
         'yaw rate therefore grows faster than the speed, and the radius U/r shrinks as the',
-        f'frequency rises: at {max_off:g} deg it is {_fmt(tight_low["radius_body_lengths"], 1)} BL at '
-        f'{low_f:g} Hz and {_fmt(tight_high["radius_body_lengths"], 1)} BL at {high_f:g} Hz, the',
-        'opposite of the paper\'s trend. Reaching the paper\'s 1.4 BL at the lowest',
-        f'frequency would take a yaw rate about {tight_low["radius_body_lengths"] / PAPER_MIN_RADIUS_BL:.0f} '
-        'times larger, which the reactive force',
-        'cannot give with the published amplitudes and damping. Nothing was tuned to close',
-        'the gap. The spiral (radius '
-        f'{_fmt(result["spiral"]["radius_m"], 1)} m) covers only part of a turn in the run, for the same reason.',
+        f'frequency rises: at {max_off:g} deg the `emulator` turns at '
+        f'{_fmt(tight_low[1]["radius_body_lengths"], 1)} BL at {low_f:g} Hz and '
+        f'{_fmt(tight_high[1]["radius_body_lengths"], 1)} BL at {high_f:g} Hz, the `paper` '
+        f'formulation at {_fmt(tight_low[0]["radius_body_lengths"], 1)} and '
+        f'{_fmt(tight_high[0]["radius_body_lengths"], 1)} BL: both the opposite of the paper\'s trend.',
+        f'Reaching 1.4 BL at {low_f:g} Hz would take a yaw rate '
+        f'{tight_low[1]["radius_body_lengths"] / PAPER_MIN_RADIUS_BL:.0f} (`emulator`) and '
+        f'{tight_low[0]["radius_body_lengths"] / PAPER_MIN_RADIUS_BL:.0f} (`paper`) times larger. Nothing was',
+        'tuned to close the gap. docs/turning.md measures the physics the reactive force',
+        'leaves out (the tail\'s cross-flow drag, the trailing-edge momentum flux, derivatives',
+        'that scale with speed) and why the emulator does not adopt it yet.',
+        '',
+        '## The level-cruise point',
+        '',
+        'The calibration runs surge-sway-yaw with the fins at 0 deg. Held level in 6-DOF the',
+        f'shark needs its fins at the zero-lift angle -C_L(0)/C_L\' = {math.degrees(trim):.1f} deg',
+        '(at 0 deg they lift it), and the paper\'s drag fit C_D = 1.125 a^2 - 0.328 a + 0.074',
+        f'is lower there than at 0 deg: by {-trim_delta:.2f} N for both fins at 1 m/s, against the',
+        f'hull\'s {hull_drag:.2f} N. Less drag at the same thrust gives a faster cruise at 1.2 Hz:',
+        f'{_fmt(level_free["speed_m_s"], 3) if level_free else "n/a"} m/s in 6-DOF '
+        f'(pitch {_fmt(level_free["pitch_deg"], 1) if level_free else "n/a"} deg, depth rate '
+        f'{_fmt(level_free["depth_rate_m_s"], 3) if level_free else "n/a"} m/s) and '
+        f'{_fmt(level_frozen["speed_m_s"], 3) if level_frozen else "n/a"} m/s with roll and pitch frozen, '
+        f'against the calibrated {_fmt(cruise[1]["steady_speed_m_s"], 3)} m/s at 0 deg (the `paper` formulation: '
+        f'{_fmt(level_paper["speed_m_s"], 3) if level_paper else "n/a"} m/s against '
+        f'{_fmt(cruise[0]["steady_speed_m_s"], 3)}). This is the figure the main job\'s cruise phase shows; it',
+        'follows from the CFD fit (its minimum is at 8.4 deg), not from a tuning, and the',
+        'mission summary prints the batch model\'s figure beside each measured one.',
     ]
     return '\n'.join(lines) + '\n'
 
@@ -297,24 +425,35 @@ def finite_or_none(node: object) -> object:
 
 
 def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = False) -> dict[str, Any]:
-    """Simulate, compute the metrics and write every artefact into ``out_dir``."""
+    """Simulate both formulations, compute the metrics and write every artefact into ``out_dir``."""
     from shark_sim import figures  # noqa: PLC0415 - matplotlib is slow to import; only here
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    cases = build_cases(exp)
+    trim = zero_lift_fin_angle(params)
+    groups = {f: build_cases(exp, f, params.formulations.get(f).six_dof, trim) for f in FORMULATIONS}
+    cases = [case for group in groups.values() for case in group]
     progress = None if quiet else ProgressBar(f'simulating {len(cases)} cases')
     start = time.monotonic()
     traj = simulate(params, cases, exp.duration, exp.dt, exp.sample_period, progress)
     sim_seconds = time.monotonic() - start
-    result = compute_metrics(traj, exp, params)
-    result['run'] = {'cases': len(cases), 'duration_s': exp.duration, 'dt_s': exp.dt,
-                     'case_steps': len(cases) * round(exp.duration / exp.dt),
-                     'wall_time_s': sim_seconds, 'link_length_m': params.tail.link_length}
+    results: dict[str, Any] = {}
+    first = 0
+    for formulation, group in groups.items():
+        part = _subset(traj, first, len(group))
+        first += len(group)
+        result = compute_metrics(part, exp, params)
+        result['link_length_m'] = params.formulations.get(formulation).link_length
+        results[formulation.value] = result
+        folder = out_dir / formulation.value
+        folder.mkdir(exist_ok=True)
+        figures.write_all(folder, part, result)
+    figures.write_comparison(out_dir / figures.COMPARISON_FIGURE, results)
+    (out_dir / 'comparison.md').write_text(comparison_table(results, params), encoding='utf-8')
+    results['run'] = {'cases': len(cases), 'duration_s': exp.duration, 'dt_s': exp.dt,
+                      'case_steps': len(cases) * round(exp.duration / exp.dt), 'wall_time_s': sim_seconds}
     with (out_dir / 'metrics.json').open('w', encoding='utf-8') as stream:
-        json.dump(finite_or_none(result), stream, indent=2, default=_json_default)
-    (out_dir / 'comparison.md').write_text(comparison_table(result, params), encoding='utf-8')
-    figures.write_all(out_dir, traj, result)
-    return result
+        json.dump(finite_or_none(results), stream, indent=2, default=_json_default)
+    return results
 
 
 def default_experiment_file() -> Path:
@@ -352,12 +491,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     params, exp = inputs
     start = time.monotonic()
-    result = run(args.out, params, exp, args.quiet)
-    cruise = max(result['surge'], key=lambda r: r['frequency_hz'])
-    print(f'{result["run"]["cases"]} cases, {result["run"]["case_steps"]:.3g} case-steps in '
-          f'{time.monotonic() - start:.1f} s; cruise {cruise["steady_speed_m_s"]:.3f} m/s at '
-          f'{cruise["frequency_hz"]:g} Hz')
-    print(f'wrote {args.out}/metrics.json, {args.out}/comparison.md and figures in {args.out}/')
+    results = run(args.out, params, exp, args.quiet)
+    cruises = ', '.join(
+        f'{f.value} {max(results[f.value]["surge"], key=lambda r: r["frequency_hz"])["steady_speed_m_s"]:.3f}'
+        for f in FORMULATIONS)
+    print(f'{results["run"]["cases"]} cases, {results["run"]["case_steps"]:.3g} case-steps in '
+          f'{time.monotonic() - start:.1f} s; cruise at {params.gait.max_frequency:g} Hz (m/s): {cruises}')
+    print(f'wrote {args.out}/metrics.json, {args.out}/comparison.md and figures in '
+          + ', '.join(f'{args.out}/{f.value}/' for f in FORMULATIONS))
     return 0
 
 

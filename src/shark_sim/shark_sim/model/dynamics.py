@@ -79,7 +79,20 @@ P_SH = 40
 P_XH = 41
 P_AMAXH = 42
 P_HEIGHT = 43
-N_PARAMS = 44
+# The formulation's switches and the tail's terms in the oncoming flow (docs/turning.md): pack() fills
+# them from the parameter set's formulation; a zero turns a term off.
+P_FIN_FLOW = 44  # 1.0: the fins' fit takes the local angle of attack; 0.0: the geometric fin angle (paper)
+P_CD0 = 45  # fin drag at zero angle added to the hull's: the paper's C_D(0), or 0 where the hull holds it
+P_SURFACE = 46  # 1.0: the free surface (buoyancy of the submerged share); 0.0: always submerged
+P_UREF = 47  # m/s: Y_v, Z_w, M_q, N_r scale with speed / P_UREF (Fossen's linear derivatives); 0.0: constant
+P_CDX = 48  # cross-flow drag coefficient of the tail links and the caudal fin; 0.0: no resistive tail
+P_SX1 = 49  # lateral areas of links 1-3, then the caudal fin, m^2
+P_SX2 = 50
+P_SX3 = 51
+P_SCF = 52
+P_XCF = 53  # centre of the caudal fin's area behind the end of link 3, m
+P_MTE = 54  # lateral added mass per unit length at the trailing edge, kg/m; 0.0: no trailing-edge flux
+N_PARAMS = 55
 
 N_STATE = 12
 N_KIN = 9
@@ -284,7 +297,9 @@ def D_nu(prm: FloatArray, nu: FloatArray) -> FloatArray:
     """D(nu) nu (6,): linear plus quadratic damping (Fossen 6.62), N and N m.
 
     With Fossen's negative derivatives, D(nu) nu = -(D_l + D_q |nu|) nu, which
-    dissipates: nu . D(nu) nu >= 0.
+    dissipates: nu . D(nu) nu >= 0. With P_UREF > 0 the linear sway, heave, pitch
+    and yaw derivatives are the table's figures at the speed P_UREF, scaled by the
+    speed |nu1| / P_UREF; surge and roll keep theirs.
     """
     out = np.empty(6)
     D_nu_into(prm, nu, 0, out)
@@ -294,8 +309,16 @@ def D_nu(prm: FloatArray, nu: FloatArray) -> FloatArray:
 @_jit
 def D_nu_into(prm: FloatArray, vel: FloatArray, nu_at: int, out: FloatArray) -> None:
     """:func:`D_nu` written into ``out`` (6,), nu being ``vel[nu_at:nu_at + 6]``."""
+    scale = 1.0
+    if prm[P_UREF] > 0.0:
+        u, v, w = vel[nu_at], vel[nu_at + 1], vel[nu_at + 2]
+        scale = math.sqrt(u * u + v * v + w * w) / prm[P_UREF]
     for i in range(6):
         lin = prm[P_XU + i]
+        if i % 3 != 0:  # not surge (0) or roll (3)
+            # Cross-flow derivatives grow with the speed the body meets the flow at: Fossen writes
+            # Y_v = 0.5 rho L^2 U Y_v' and N_r = 0.5 rho L^4 U N_r' (the prime system, section 6.5).
+            lin *= scale
         quad = prm[P_XUU + i]
         nu_i = vel[nu_at + i]
         out[i] = -(lin + quad * abs(nu_i)) * nu_i
@@ -308,7 +331,10 @@ def submerged_fraction(prm: FloatArray, z: float) -> float:
     The emulator's free surface, which the paper does not model: the hull counts
     as a vertical prism of its height, fully submerged from z = height / 2 down.
     So a neutrally buoyant shark that rises floats just awash instead of flying.
+    Without the free surface (P_SURFACE = 0, the paper's model) it is always 1.
     """
+    if prm[P_SURFACE] == 0.0:
+        return 1.0
     return float(min(max(0.5 + z / prm[P_HEIGHT], 0.0), 1.0))
 
 
@@ -411,19 +437,171 @@ def tau_tail_into(prm: FloatArray, kin: FloatArray, out: FloatArray) -> None:
         py += length * dy
 
 
+# Layout of the tail's flow geometry (tail_flow_geometry_into): one row per element (links 1-3, the
+# caudal fin, the trailing edge) holding its point, normal, aft direction and velocity from the joints.
+N_FLOW_ELEMENTS = 5
+N_FLOW_GEOMETRY = 8
+FLOW_CAUDAL = 3
+FLOW_EDGE = 4
+
+
+@_jit
+def flow_terms_on(prm: FloatArray) -> bool:
+    """Whether the formulation has any of the tail's terms in the oncoming flow."""
+    return bool(prm[P_CDX] != 0.0 or prm[P_MTE] != 0.0)
+
+
+@_jit
+def tail_flow_geometry_into(prm: FloatArray, kin: FloatArray, geo: FloatArray) -> None:
+    """The tail's flow elements for the step's joint kinematics into ``geo`` (N_FLOW_ELEMENTS, >= N_FLOW_GEOMETRY).
+
+    Row k holds geo[k, :8] = (x, y, n_x, n_y, d_x, d_y, vk_x, vk_y): the point
+    in the body x-y plane (m), the link's normal n = (sin, -cos) and aft direction
+    d = (-cos, -sin) of its absolute angle, and the point's velocity relative to the
+    hull from the joints' rates (m/s). Elements: the midpoints of links 1-3, the
+    centre of the caudal fin's area (P_XCF behind the end of link 3, on it) and the
+    trailing edge (the end of link 3, where the reactive model's chain ends).
+    """
+    length = prm[P_L]
+    px = prm[P_XJ1]
+    py = 0.0
+    vx = 0.0
+    vy = 0.0
+    theta = 0.0
+    theta_dot = 0.0
+    nx = 0.0
+    ny = -1.0
+    dx = -1.0
+    dy = 0.0
+    for i in range(3):
+        theta += kin[i]
+        theta_dot += kin[3 + i]
+        ct, st = math.cos(theta), math.sin(theta)
+        dx, dy = -ct, -st
+        nx, ny = st, -ct
+        half = 0.5 * length
+        _flow_element(geo, i, px + half * dx, py + half * dy, nx, ny, dx, dy,
+                      vx + half * theta_dot * nx, vy + half * theta_dot * ny)
+        px += length * dx
+        py += length * dy
+        vx += length * theta_dot * nx
+        vy += length * theta_dot * ny
+    arm = prm[P_XCF]
+    _flow_element(geo, FLOW_CAUDAL, px + arm * dx, py + arm * dy, nx, ny, dx, dy,
+                  vx + arm * theta_dot * nx, vy + arm * theta_dot * ny)
+    _flow_element(geo, FLOW_EDGE, px, py, nx, ny, dx, dy, vx, vy)
+
+
+@_jit
+def _flow_element(geo: FloatArray, k: int, x: float, y: float, nx: float, ny: float, dx: float, dy: float,
+                  vx: float, vy: float) -> None:
+    geo[k, 0] = x
+    geo[k, 1] = y
+    geo[k, 2] = nx
+    geo[k, 3] = ny
+    geo[k, 4] = dx
+    geo[k, 5] = dy
+    geo[k, 6] = vx
+    geo[k, 7] = vy
+
+
+@_jit
+def _cross_flow_y(u: float, v: float, r: float, x: float, y: float, nx: float, ny: float,
+                  vkx: float, vky: float, coefficient: float) -> tuple[float, float]:
+    """(F_x, F_y) of quadratic cross-flow drag, coefficient * |w_n| w_n against n, at point (x, y)."""
+    w_n = (u - r * y + vkx) * nx + (v + r * x + vky) * ny
+    force = -coefficient * abs(w_n) * w_n
+    return force * nx, force * ny
+
+
+@_jit
+def _edge_flux(u: float, v: float, r: float, x: float, y: float, nx: float, ny: float, dx: float, dy: float,
+               vkx: float, vky: float, mass: float) -> tuple[float, float]:
+    """(F_x, F_y) of the trailing-edge momentum flux m (w_n u_t n - w_n^2 d / 2) at point (x, y)."""
+    rel_x = u - r * y + vkx
+    rel_y = v + r * x + vky
+    w_n = rel_x * nx + rel_y * ny
+    u_t = rel_x * dx + rel_y * dy
+    normal = mass * w_n * u_t
+    along = -0.5 * mass * w_n * w_n
+    return normal * nx + along * dx, normal * ny + along * dy
+
+
+@_jit
+def tau_tail_flow(prm: FloatArray, kin: FloatArray, nu: FloatArray) -> FloatArray:
+    """tau (6,): the tail's forces in the oncoming flow, beyond the reactive force and the hull's derivatives.
+
+    Two candidates of the turning study (docs/turning.md), each off when its
+    coefficient is zero. The velocity of a tail point relative to the water is the
+    hull's nu1 + nu2 x r plus the joints' motion; w_n is its component along the
+    link normal n, u_t along the aft direction d.
+
+    - Resistive cross flow (P_CDX, Taylor's resistive theory as quasi-steady fish-robot
+      models use it): each link and the caudal fin take 0.5 rho C_D S |w_n| w_n against n
+      at their point.
+    - Trailing-edge momentum flux (P_MTE = m, Lighthill's 1971 large-amplitude
+      elongated-body theory): the wake shed at the trailing edge carries m w_n n
+      away at the rate -u_t, so the edge takes m (w_n u_t n - w_n^2 d / 2).
+
+    The flux is the increment over that of a straight, still tail: for one it is
+    a pair of linear derivatives (Y_v = -m U, N_r = -m U x_te^2) of the kind and
+    size Table 2's hold, so it vanishes for a straight tail at rest on the hull,
+    whatever the hull does. The cross flow is added whole: Table 2's quadratic sway
+    and yaw derivatives (13.04 kg/m, 0.52 kg m^2) are far below what it gives for
+    the tail alone (about 37 kg/m and 9 kg m^2), so they cannot hold it.
+    """
+    out = np.zeros(6)
+    geo = np.empty((N_FLOW_ELEMENTS, N_FLOW_GEOMETRY))
+    tail_flow_geometry_into(prm, kin, geo)
+    tail_flow_into(prm, geo, nu, 0, out)
+    return out
+
+
+@_jit
+def tail_flow_into(prm: FloatArray, geo: FloatArray, vel: FloatArray, nu_at: int, out: FloatArray) -> None:
+    """Add :func:`tau_tail_flow` for the flow geometry ``geo`` to ``out`` (6,), nu being ``vel[nu_at:nu_at + 6]``."""
+    u, v, r = vel[nu_at], vel[nu_at + 1], vel[nu_at + 5]
+    fx_sum = 0.0
+    fy_sum = 0.0
+    n_sum = 0.0
+    length = prm[P_L]
+    if prm[P_CDX] != 0.0:
+        half_rho_cd = 0.5 * prm[P_RHO] * prm[P_CDX]
+        for k in range(4):
+            e = geo[k]
+            coefficient = half_rho_cd * prm[P_SX1 + k]
+            fx, fy = _cross_flow_y(u, v, r, e[0], e[1], e[2], e[3], e[6], e[7], coefficient)
+            fx_sum += fx
+            fy_sum += fy
+            n_sum += e[0] * fy - e[1] * fx
+    if prm[P_MTE] != 0.0:
+        e = geo[FLOW_EDGE]
+        fx, fy = _edge_flux(u, v, r, e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], prm[P_MTE])
+        x0 = prm[P_XJ1] - 3.0 * length
+        gx, gy = _edge_flux(u, v, r, x0, 0.0, 0.0, -1.0, -1.0, 0.0, 0.0, 0.0, prm[P_MTE])
+        fx_sum += fx - gx
+        fy_sum += fy - gy
+        n_sum += (e[0] * fy - e[1] * fx) - x0 * gy
+    out[0] += fx_sum
+    out[1] += fy_sum
+    out[5] += n_sum
+
+
 @_jit
 def _add_lifting_surface(out: FloatArray, vel: FloatArray, nu_at: int, rx: float, ry: float, rz: float,
-                         area_q: float, incidence: float, cl1: float, cl0: float,
-                         cd2: float, cd1: float, alpha_max: float) -> None:
+                         area_q: float, incidence: float, local_flow: bool, cl1: float, cl0: float,
+                         cd2: float, cd1: float, cd0: float, alpha_max: float) -> None:
     """Accumulate the force and moment of one horizontal lifting surface into ``out``.
 
-    The surface at r = (rx, ry, rz) sees the local velocity nu1 + nu2 x r; its
-    effective angle is the incidence minus the local flow angle atan2(w, u), so a
-    surface moving down meets the flow from below and loses downward lift. Lift is
-    normal to the local flow in the body x-z plane (+z for positive C_L at zero
-    flow angle), drag along it. ``area_q`` is 0.5 rho S (kg/m). The drag
-    coefficient is the increment cd2 a^2 + cd1 a over the surface at zero angle,
-    whose drag is already in the hull's damping.
+    The surface at r = (rx, ry, rz) sees the local velocity nu1 + nu2 x r. With
+    ``local_flow`` its effective angle is the incidence minus the local flow angle
+    atan2(w, u), so a surface moving down meets the flow from below and loses
+    downward lift; lift is normal to the local flow in the body x-z plane (+z for
+    positive C_L at zero flow angle), drag along it. Without it (the paper's fins)
+    the angle is the incidence itself, lift acts along body +z with V^2 and drag
+    along body -x with V u. ``area_q`` is 0.5 rho S (kg/m); the drag coefficient is
+    cd2 a^2 + cd1 a + cd0 (cd0 = 0 where the hull's damping already holds the
+    surface's drag at zero angle).
     """
     ul = vel[nu_at] + vel[nu_at + 4] * rz - vel[nu_at + 5] * ry
     wl = vel[nu_at + 2] + vel[nu_at + 3] * ry - vel[nu_at + 4] * rx
@@ -431,13 +609,18 @@ def _add_lifting_surface(out: FloatArray, vel: FloatArray, nu_at: int, rx: float
     if speed2 < _TINY_SPEED2:
         return
     speed = math.sqrt(speed2)
-    alpha = incidence - math.atan2(wl, ul)
+    if local_flow:
+        alpha = incidence - math.atan2(wl, ul)
+        lift_x, lift_z, drag_x, drag_z = -wl, ul, ul, wl
+    else:
+        alpha = incidence
+        lift_x, lift_z, drag_x, drag_z = 0.0, speed, ul, 0.0
     alpha = min(max(alpha, -alpha_max), alpha_max)
     c_lift = cl1 * alpha + cl0
-    c_drag = (cd2 * alpha + cd1) * alpha
+    c_drag = (cd2 * alpha + cd1) * alpha + cd0
     scale = area_q * speed
-    fx = scale * (-c_lift * wl - c_drag * ul)
-    fz = scale * (c_lift * ul - c_drag * wl)
+    fx = scale * (c_lift * lift_x - c_drag * drag_x)
+    fz = scale * (c_lift * lift_z - c_drag * drag_z)
     out[0] += fx
     out[2] += fz
     out[3] += ry * fz
@@ -449,10 +632,12 @@ def _add_lifting_surface(out: FloatArray, vel: FloatArray, nu_at: int, rx: float
 def tau_lift(prm: FloatArray, nu: FloatArray, fins: FloatArray) -> FloatArray:
     """tau (6,) of the two pectoral fins and the aft stabilizer, N and N m.
 
-    Pectoral fins: the paper's CFD fit C_L, C_D of the effective angle (fin angle
-    minus local flow angle), at (x_p, -+y_p, z_p) for port/starboard. The paper's
-    damping derivatives are whole-robot figures with the fins at rest, so a fin
-    adds only C_D(a) - C_D(0) to them. Stabilizer: slender-wing lift
+    Pectoral fins: the paper's CFD fit C_L, C_D, at (x_p, -+y_p, z_p) for
+    port/starboard, of the effective angle (fin angle minus local flow angle) or,
+    with P_FIN_FLOW = 0 as the paper has it, of the fin angle itself. The drag adds
+    C_D(a) - C_D(0) to the hull's (the emulator reads the damping derivatives as
+    whole-robot figures with the fins at rest) plus P_CD0 (the paper's C_D(0):
+    its Table 2 neglects the fins). Stabilizer (P_SH = 0: none): slender-wing lift
     (Jones: S C_L,alpha = pi b^2 / 2, held in P_SH as m^2/rad), no incidence and no
     drag of its own, at (x_h, 0, 0).
     """
@@ -468,31 +653,35 @@ def tau_lift_into(prm: FloatArray, vel: FloatArray, nu_at: int, fins: FloatArray
     q_fin = 0.5 * prm[P_RHO] * prm[P_SP]
     for side in range(2):
         ry = -prm[P_YP] if side == 0 else prm[P_YP]
-        _add_lifting_surface(out, vel, nu_at, prm[P_XP], ry, prm[P_ZP], q_fin, fins[side],
-                             prm[P_CL1], prm[P_CL0], prm[P_CD2], prm[P_CD1], prm[P_AMAX])
-    q_stab = 0.5 * prm[P_RHO] * prm[P_SH]
-    _add_lifting_surface(out, vel, nu_at, prm[P_XH], 0.0, 0.0, q_stab, 0.0,
-                         1.0, 0.0, 0.0, 0.0, prm[P_AMAXH])
+        _add_lifting_surface(out, vel, nu_at, prm[P_XP], ry, prm[P_ZP], q_fin, fins[side], prm[P_FIN_FLOW] != 0.0,
+                             prm[P_CL1], prm[P_CL0], prm[P_CD2], prm[P_CD1], prm[P_CD0], prm[P_AMAX])
+    if prm[P_SH] != 0.0:
+        q_stab = 0.5 * prm[P_RHO] * prm[P_SH]
+        _add_lifting_surface(out, vel, nu_at, prm[P_XH], 0.0, 0.0, q_stab, 0.0, True,
+                             1.0, 0.0, 0.0, 0.0, 0.0, prm[P_AMAXH])
 
 
 @_jit
-def x_dot(x: FloatArray, prm: FloatArray, tau_c: FloatArray, fins: FloatArray,
+def x_dot(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, fins: FloatArray,
           x_w: float, m_inv: FloatArray) -> FloatArray:
-    """[eta_dot, nu_dot] (12,) for one vehicle, given the step's tail force and M^-1.
+    """[eta_dot, nu_dot] (12,) for one vehicle, given the step's reactive tail force, tail flow geometry and M^-1.
 
-    nu_dot = M^-1 (tau_c + tau_lift - C(nu) nu - D(nu) nu - g(eta)), with M^-1 from
-    masked_inverse so frozen DOFs get no acceleration.
+    nu_dot = M^-1 (tau_c + tau_lift + tau_tail_flow - C(nu) nu - D(nu) nu - g(eta)),
+    with M^-1 from masked_inverse so frozen DOFs get no acceleration.
     """
     out = np.empty(N_STATE)
-    x_dot_into(x, prm, tau_c, fins, x_w, m_inv, np.empty(6), np.empty(6), np.empty((3, 3)), np.empty((3, 3)), out)
+    x_dot_into(x, prm, tau_c, geo, fins, x_w, m_inv, np.empty(6), np.empty(6), np.empty((3, 3)), np.empty((3, 3)),
+               out)
     return out
 
 
 @_jit
-def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, fins: FloatArray, x_w: float,
+def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, fins: FloatArray, x_w: float,
                m_inv: FloatArray, force: FloatArray, term: FloatArray, rot: FloatArray, trans: FloatArray,
                out: FloatArray) -> None:
     """:func:`x_dot` written into ``out`` (12,); ``force``, ``term`` (6,), ``rot``, ``trans`` (3, 3) are scratch.
+
+    ``geo`` is read only when the formulation has tail flow terms (flow_terms_on).
 
     The force sums its terms in x_dot's order, ((tau_c + tau_lift) - C nu) - D nu - g,
     so the rounding is the same; the angles' cosines and sines are taken once for
@@ -504,6 +693,8 @@ def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, fins: FloatArr
     tau_lift_into(prm, x, 6, fins, force)
     for i in range(6):
         force[i] = tau_c[i] + force[i]
+    if flow_terms_on(prm):
+        tail_flow_into(prm, geo, x, 6, force)
     C_nu_into(prm, x, 6, x_w, term)
     for i in range(6):
         force[i] -= term[i]
@@ -530,7 +721,9 @@ def nu_dot(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatArray, x_
            mask: FloatArray) -> FloatArray:
     """nu_dot (6,) at state ``x``: body accelerations, m/s^2 and rad/s^2 (what an IMU feels)."""
     m_inv = masked_inverse(mass_matrix(prm, x_w), mask)
-    return x_dot(x, prm, tau_tail(prm, kin), fins, x_w, m_inv)[6:]
+    geo = np.zeros((N_FLOW_ELEMENTS, N_FLOW_GEOMETRY))
+    tail_flow_geometry_into(prm, kin, geo)
+    return x_dot(x, prm, tau_tail(prm, kin), geo, fins, x_w, m_inv)[6:]
 
 
 @_jit
@@ -566,7 +759,10 @@ def rk4_step(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatArray,
     return out
 
 
-RK4_ROWS = 7  # rk4_step_into's scratch rows: k1..k4, the stage state, then tail force, force and term
+# rk4_step_into's scratch rows: k1..k4, the stage state, then tail force, force and term, then one row
+# per element of the tail's flow geometry.
+_GEO_ROW = 7
+RK4_ROWS = _GEO_ROW + N_FLOW_ELEMENTS
 
 
 @_jit
@@ -582,18 +778,22 @@ def rk4_step_into(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatAr
     """
     k1, k2, k3, k4, y = work[0], work[1], work[2], work[3], work[4]
     tau_c, force, term = work[5, :6], work[6, :6], work[6, 6:]
+    # The flow geometry depends on the held joint kinematics only: once per step, like tau_c.
+    geo = work[_GEO_ROW:]
     tau_tail_into(prm, kin, tau_c)
+    if flow_terms_on(prm):
+        tail_flow_geometry_into(prm, kin, geo)
     half = 0.5 * dt
-    x_dot_into(x, prm, tau_c, fins, x_w, m_inv, force, term, rot, trans, k1)
+    x_dot_into(x, prm, tau_c, geo, fins, x_w, m_inv, force, term, rot, trans, k1)
     for i in range(N_STATE):
         y[i] = x[i] + half * k1[i]
-    x_dot_into(y, prm, tau_c, fins, x_w, m_inv, force, term, rot, trans, k2)
+    x_dot_into(y, prm, tau_c, geo, fins, x_w, m_inv, force, term, rot, trans, k2)
     for i in range(N_STATE):
         y[i] = x[i] + half * k2[i]
-    x_dot_into(y, prm, tau_c, fins, x_w, m_inv, force, term, rot, trans, k3)
+    x_dot_into(y, prm, tau_c, geo, fins, x_w, m_inv, force, term, rot, trans, k3)
     for i in range(N_STATE):
         y[i] = x[i] + dt * k3[i]
-    x_dot_into(y, prm, tau_c, fins, x_w, m_inv, force, term, rot, trans, k4)
+    x_dot_into(y, prm, tau_c, geo, fins, x_w, m_inv, force, term, rot, trans, k4)
     sixth = dt / 6.0
     for i in range(N_STATE):
         out[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from shark_description.parameters import SharkParameters
+from shark_description.parameters import FormulationName, SharkParameters
 from shark_sim import servo
 from shark_sim.model import dynamics as dyn
 
@@ -103,17 +103,26 @@ class DofSet(Enum):
         return np.array(self.value, dtype=np.float64)
 
 
-def pack(params: SharkParameters, link_length: float | None = None) -> FloatArray:
-    """Flatten the parameter set into the kernel's (N_PARAMS,) vector.
+def pack(params: SharkParameters, link_length: float | None = None,
+         formulation: FormulationName = FormulationName.EMULATOR) -> FloatArray:
+    """Flatten the parameter set into the kernel's (N_PARAMS,) vector for one formulation.
 
     Args:
         params: The robot's parameter set.
-        link_length: Overrides ``params.tail.link_length`` (m); the calibration
+        link_length: Overrides the formulation's link length (m); the calibration
             sweeps it.
+        formulation: Which of the parameter set's formulations sets the switches.
 
     """
     rb, am, dm = params.rigid_body, params.added_mass, params.damping
-    tail, fin, stab = params.tail, params.pectoral_fins, params.stabilizer
+    tail, fin, stab, flow = params.tail, params.pectoral_fins, params.stabilizer, params.tail_flow
+    form = params.formulations.get(formulation)
+    length = form.link_length if link_length is None else link_length
+    rho = params.environment.rho
+    # Lateral areas h L of the links, h the height whose flat-plate added mass pi rho h^2 L / 4 is the
+    # paper's A_ci; the caudal fin as a triangle of its chord and height, its area centre 2/3 chord aft.
+    link_areas = [math.sqrt(4.0 * added * length / (math.pi * rho)) for added in tail.link_added_mass]
+    cross_flow = flow.cross_flow_drag if form.tail_cross_flow else 0.0
     values = {
         dyn.P_M: rb.mass, dyn.P_IX: rb.inertia_x, dyn.P_IY: rb.inertia_y, dyn.P_IZ: rb.inertia_z,
         dyn.P_XUD: am.X_udot, dyn.P_YVD: am.Y_vdot, dyn.P_ZWD: am.Z_wdot,
@@ -125,15 +134,25 @@ def pack(params: SharkParameters, link_length: float | None = None) -> FloatArra
         dyn.P_BG: params.restoring.BG, dyn.P_RHO: params.environment.rho, dyn.P_G: params.environment.g,
         dyn.P_MW: params.barycenter.weight_mass,
         dyn.P_XJ1: tail.joint1_x,
-        dyn.P_L: tail.link_length if link_length is None else link_length,
+        dyn.P_L: length,
         dyn.P_A1: tail.link_added_mass[0], dyn.P_A2: tail.link_added_mass[1],
         dyn.P_A3: tail.link_added_mass[2],
         dyn.P_SP: fin.area, dyn.P_XP: fin.x, dyn.P_YP: fin.y, dyn.P_ZP: fin.z,
         dyn.P_CL1: fin.lift_slope, dyn.P_CL0: fin.lift_at_zero,
         dyn.P_CD2: fin.drag_quadratic, dyn.P_CD1: fin.drag_linear,
         dyn.P_AMAX: fin.fit_angle_limit,
-        dyn.P_SH: stab.lift_area, dyn.P_XH: stab.x, dyn.P_AMAXH: stab.fit_angle_limit,
+        dyn.P_SH: stab.lift_area if form.stabilizer else 0.0, dyn.P_XH: stab.x, dyn.P_AMAXH: stab.fit_angle_limit,
         dyn.P_HEIGHT: rb.height,
+        dyn.P_FIN_FLOW: 1.0 if form.fin_local_flow else 0.0,
+        dyn.P_CD0: 0.0 if form.fin_rest_drag_in_hull else fin.drag_at_zero,
+        dyn.P_SURFACE: 1.0 if form.free_surface else 0.0,
+        dyn.P_UREF: flow.reference_speed if form.speed_scaled_derivatives else 0.0,
+        dyn.P_CDX: cross_flow,
+        dyn.P_SX1: link_areas[0], dyn.P_SX2: link_areas[1], dyn.P_SX3: link_areas[2],
+        dyn.P_SCF: 0.5 * tail.caudal_fin_length * tail.caudal_fin_height,
+        dyn.P_XCF: 2.0 * tail.caudal_fin_length / 3.0,
+        # Lighthill's m at the trailing edge: the last link's added mass per unit length.
+        dyn.P_MTE: tail.link_added_mass[2] / length if form.tail_trailing_edge else 0.0,
     }
     if len(values) != dyn.N_PARAMS:
         msg = f'pack() fills {len(values)} of {dyn.N_PARAMS} kernel parameters'
@@ -151,12 +170,13 @@ class Vehicle:
         params: The robot's parameter set.
         dofs: Free degrees of freedom.
         state: Initial [eta, nu] (12,), SI; at rest at the origin when omitted.
+        formulation: The parameter set's formulation; the emulator's by default.
 
     """
 
     def __init__(self, params: SharkParameters, dofs: DofSet = DofSet.FULL,
-                 state: FloatArray | None = None) -> None:
-        self._prm = pack(params)
+                 state: FloatArray | None = None, formulation: FormulationName = FormulationName.EMULATOR) -> None:
+        self._prm = pack(params, formulation=formulation)
         self._mask = dofs.mask
         self._x = np.zeros(dyn.N_STATE) if state is None else np.array(state, dtype=np.float64)
         if self._x.shape != (dyn.N_STATE,):
