@@ -12,6 +12,7 @@ import yaml
 
 from shark_description.errors import ParameterError
 from shark_description.parameters import (
+    FormulationName,
     SharkParameters,
     default_parameter_file,
     load_parameters,
@@ -146,3 +147,36 @@ def test_environment_override(tmp_path: Path, raw: dict[str, Any], monkeypatch: 
 def test_parameter_sets_are_frozen(params: SharkParameters) -> None:
     with pytest.raises(AttributeError):
         params.rigid_body.mass = 1.0  # type: ignore[misc]
+
+
+def test_formulations_are_switches_with_their_own_calibration(params: SharkParameters) -> None:
+    paper, emulator = params.formulations.paper, params.formulations.emulator
+    for switch in ('fin_local_flow', 'fin_rest_drag_in_hull', 'stabilizer', 'free_surface', 'six_dof'):
+        assert not getattr(paper, switch), switch
+        assert getattr(emulator, switch), switch
+    assert emulator.link_length == params.tail.link_length
+    assert paper.link_length != emulator.link_length
+    assert params.formulations.get(FormulationName.PAPER) is paper
+    assert sources()['formulations.paper.link_length'].startswith('calibrated')
+
+
+@pytest.mark.parametrize('bad', [1, 'yes', None, 0.0])
+def test_a_switch_takes_only_true_or_false(raw: dict[str, Any], bad: object) -> None:
+    data = copy.deepcopy(raw)
+    data['formulations']['paper']['stabilizer']['value'] = bad
+    with pytest.raises(ParameterError, match=r'^formulations\.paper\.stabilizer: expected true or false'):
+        parameters_from_dict(data)
+
+
+def test_a_switch_states_its_source(raw: dict[str, Any]) -> None:
+    data = copy.deepcopy(raw)
+    del data['formulations']['emulator']['free_surface']['source']
+    with pytest.raises(ParameterError, match=r'^formulations\.emulator\.free_surface: expected a mapping'):
+        parameters_from_dict(data)
+
+
+def test_the_emulator_runs_the_robot_the_urdf_draws(raw: dict[str, Any]) -> None:
+    data = copy.deepcopy(raw)
+    data['formulations']['emulator']['link_length']['value'] = 0.15
+    with pytest.raises(ParameterError, match=r'^formulations\.emulator\.link_length: .* tail\.link_length'):
+        parameters_from_dict(data)
