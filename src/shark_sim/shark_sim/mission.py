@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -38,6 +39,7 @@ from shark_backend import (
     run_node,
 )
 from shark_control.commands import COMMAND_QOS
+from shark_description.errors import ParameterError
 from shark_description.parameters import SharkParameters, load_parameters
 from shark_sim.batch import Leg, simulate_legs
 
@@ -109,11 +111,22 @@ class MissionNode(Node):
             description='ROS time to wait before the first phase, s (lets subscribers such as a recorder match)',
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=600.0, step=0.0)]))
         self._start_delay = float(self.get_parameter('start_delay').value)
+        self._model_depth = float(self.get_parameter('model_initial_depth').value)
         # Phase starts (ROS time, ns; the last entry is the end), fixed at the first tick.
         self._starts: list[int] = []
         self._sent = 0  # phases whose commands went out (the end's disable included, as one more)
         self._waiting_logged = False
+        # The batch model's figures for the same schedule, computed beside the run (compiling the
+        # kernel can take a while on a cold cache); the summary waits for them, ticking, never blocking.
+        self._model: list[Figures] | None = None
+        self._model_thread = threading.Thread(target=self._compute_model, name='mission-model', daemon=True)
         self.create_timer(0.1, self._tick)
+
+    def _compute_model(self) -> None:
+        try:
+            self._model = model_figures(self._phases, self._start_delay, load_parameters(), self._model_depth)
+        except (ParameterError, ValueError, OSError) as err:  # the summary still prints the measured figures
+            self.get_logger().warning(f'no model figures for the summary: {err}')
 
     def _now_ns(self) -> int:
         return int(self.get_clock().now().nanoseconds)
@@ -161,6 +174,7 @@ class MissionNode(Node):
         now = self._now_ns()
         if not self._starts:
             self._plan(now)
+            self._model_thread.start()
         # Each phase's commands go out when the phase before it starts (the first ones at once).
         while self._sent <= len(self._phases) and (self._sent == 0 or now >= self._starts[self._sent - 1]):
             if not self._commands_have_subscribers():
@@ -168,10 +182,8 @@ class MissionNode(Node):
             self._waiting_logged = False
             self._send(self._sent)
             self._sent += 1
-        if now >= self._starts[-1]:
-            model = model_figures(self._phases, self._start_delay, load_parameters(),
-                                  float(self.get_parameter('model_initial_depth').value))
-            for line in summary(self._phases, model):
+        if now >= self._starts[-1] and not self._model_thread.is_alive():
+            for line in summary(self._phases, self._model):
                 print(line, flush=True)
             request_stop()
 
