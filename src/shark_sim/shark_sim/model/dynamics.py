@@ -309,19 +309,20 @@ def D_nu(prm: FloatArray, nu: FloatArray) -> FloatArray:
 @_jit
 def D_nu_into(prm: FloatArray, vel: FloatArray, nu_at: int, out: FloatArray) -> None:
     """:func:`D_nu` written into ``out`` (6,), nu being ``vel[nu_at:nu_at + 6]``."""
-    scale = 1.0
-    if prm[P_UREF] > 0.0:
-        u, v, w = vel[nu_at], vel[nu_at + 1], vel[nu_at + 2]
-        scale = math.sqrt(u * u + v * v + w * w) / prm[P_UREF]
     for i in range(6):
         lin = prm[P_XU + i]
-        if i % 3 != 0:  # not surge (0) or roll (3)
-            # Cross-flow derivatives grow with the speed the body meets the flow at: Fossen writes
-            # Y_v = 0.5 rho L^2 U Y_v' and N_r = 0.5 rho L^4 U N_r' (the prime system, section 6.5).
-            lin *= scale
         quad = prm[P_XUU + i]
         nu_i = vel[nu_at + i]
         out[i] = -(lin + quad * abs(nu_i)) * nu_i
+    if prm[P_UREF] > 0.0:
+        # Cross-flow derivatives grow with the speed the body meets the flow at: Fossen writes
+        # Y_v = 0.5 rho L^2 U Y_v' and N_r = 0.5 rho L^4 U N_r' (the prime system). The table's
+        # figures hold at P_UREF; add (U / P_UREF - 1) times them to sway, heave, pitch and yaw.
+        u, v, w = vel[nu_at], vel[nu_at + 1], vel[nu_at + 2]
+        extra = math.sqrt(u * u + v * v + w * w) / prm[P_UREF] - 1.0
+        for i in range(1, 6):
+            if i != 3:
+                out[i] -= extra * prm[P_XU + i] * vel[nu_at + i]
 
 
 @_jit
@@ -452,10 +453,10 @@ def flow_terms_on(prm: FloatArray) -> bool:
 
 
 @_jit
-def tail_flow_geometry_into(prm: FloatArray, kin: FloatArray, geo: FloatArray) -> None:
+def tail_flow_geometry_into(prm: FloatArray, kin: FloatArray, geo: FloatArray, row: int = 0) -> None:
     """The tail's flow elements for the step's joint kinematics into ``geo`` (N_FLOW_ELEMENTS, >= N_FLOW_GEOMETRY).
 
-    Row k holds geo[k, :8] = (x, y, n_x, n_y, d_x, d_y, vk_x, vk_y): the point
+    Row row + k holds geo[row + k, :8] = (x, y, n_x, n_y, d_x, d_y, vk_x, vk_y): the point
     in the body x-y plane (m), the link's normal n = (sin, -cos) and aft direction
     d = (-cos, -sin) of its absolute angle, and the point's velocity relative to the
     hull from the joints' rates (m/s). Elements: the midpoints of links 1-3, the
@@ -480,16 +481,16 @@ def tail_flow_geometry_into(prm: FloatArray, kin: FloatArray, geo: FloatArray) -
         dx, dy = -ct, -st
         nx, ny = st, -ct
         half = 0.5 * length
-        _flow_element(geo, i, px + half * dx, py + half * dy, nx, ny, dx, dy,
+        _flow_element(geo, row + i, px + half * dx, py + half * dy, nx, ny, dx, dy,
                       vx + half * theta_dot * nx, vy + half * theta_dot * ny)
         px += length * dx
         py += length * dy
         vx += length * theta_dot * nx
         vy += length * theta_dot * ny
     arm = prm[P_XCF]
-    _flow_element(geo, FLOW_CAUDAL, px + arm * dx, py + arm * dy, nx, ny, dx, dy,
+    _flow_element(geo, row + FLOW_CAUDAL, px + arm * dx, py + arm * dy, nx, ny, dx, dy,
                   vx + arm * theta_dot * nx, vy + arm * theta_dot * ny)
-    _flow_element(geo, FLOW_EDGE, px, py, nx, ny, dx, dy, vx, vy)
+    _flow_element(geo, row + FLOW_EDGE, px, py, nx, ny, dx, dy, vx, vy)
 
 
 @_jit
@@ -553,13 +554,13 @@ def tau_tail_flow(prm: FloatArray, kin: FloatArray, nu: FloatArray) -> FloatArra
     out = np.zeros(6)
     geo = np.empty((N_FLOW_ELEMENTS, N_FLOW_GEOMETRY))
     tail_flow_geometry_into(prm, kin, geo)
-    tail_flow_into(prm, geo, nu, 0, out)
+    tail_flow_into(prm, geo, 0, nu, 0, out)
     return out
 
 
 @_jit
-def tail_flow_into(prm: FloatArray, geo: FloatArray, vel: FloatArray, nu_at: int, out: FloatArray) -> None:
-    """Add :func:`tau_tail_flow` for the flow geometry ``geo`` to ``out`` (6,), nu being ``vel[nu_at:nu_at + 6]``."""
+def tail_flow_into(prm: FloatArray, geo: FloatArray, row: int, vel: FloatArray, nu_at: int, out: FloatArray) -> None:
+    """Add :func:`tau_tail_flow` for the flow geometry in ``geo`` from ``row`` to ``out`` (6,), nu at ``nu_at``."""
     u, v, r = vel[nu_at], vel[nu_at + 1], vel[nu_at + 5]
     fx_sum = 0.0
     fy_sum = 0.0
@@ -568,14 +569,14 @@ def tail_flow_into(prm: FloatArray, geo: FloatArray, vel: FloatArray, nu_at: int
     if prm[P_CDX] != 0.0:
         half_rho_cd = 0.5 * prm[P_RHO] * prm[P_CDX]
         for k in range(4):
-            e = geo[k]
+            e = geo[row + k]
             coefficient = half_rho_cd * prm[P_SX1 + k]
             fx, fy = _cross_flow_y(u, v, r, e[0], e[1], e[2], e[3], e[6], e[7], coefficient)
             fx_sum += fx
             fy_sum += fy
             n_sum += e[0] * fy - e[1] * fx
     if prm[P_MTE] != 0.0:
-        e = geo[FLOW_EDGE]
+        e = geo[row + FLOW_EDGE]
         fx, fy = _edge_flux(u, v, r, e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], prm[P_MTE])
         x0 = prm[P_XJ1] - 3.0 * length
         gx, gy = _edge_flux(u, v, r, x0, 0.0, 0.0, -1.0, -1.0, 0.0, 0.0, 0.0, prm[P_MTE])
@@ -670,18 +671,20 @@ def x_dot(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, fi
     with M^-1 from masked_inverse so frozen DOFs get no acceleration.
     """
     out = np.empty(N_STATE)
-    x_dot_into(x, prm, tau_c, geo, fins, x_w, m_inv, np.empty(6), np.empty(6), np.empty((3, 3)), np.empty((3, 3)),
-               out)
+    x_dot_into(x, prm, tau_c, geo, 0, fins, x_w, m_inv, np.empty(6), np.empty(6), np.empty((3, 3)),
+               np.empty((3, 3)), out)
     return out
 
 
 @_jit
-def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, fins: FloatArray, x_w: float,
-               m_inv: FloatArray, force: FloatArray, term: FloatArray, rot: FloatArray, trans: FloatArray,
+def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, geo_row: int, fins: FloatArray,
+               x_w: float, m_inv: FloatArray, force: FloatArray, term: FloatArray, rot: FloatArray, trans: FloatArray,
                out: FloatArray) -> None:
     """:func:`x_dot` written into ``out`` (12,); ``force``, ``term`` (6,), ``rot``, ``trans`` (3, 3) are scratch.
 
-    ``geo`` is read only when the formulation has tail flow terms (flow_terms_on).
+    The tail's flow geometry is ``geo[geo_row:geo_row + N_FLOW_ELEMENTS]``, read only when the
+    formulation has tail flow terms (flow_terms_on); a row offset rather than a slice, which
+    would cost the step a new array.
 
     The force sums its terms in x_dot's order, ((tau_c + tau_lift) - C nu) - D nu - g,
     so the rounding is the same; the angles' cosines and sines are taken once for
@@ -694,7 +697,7 @@ def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArra
     for i in range(6):
         force[i] = tau_c[i] + force[i]
     if flow_terms_on(prm):
-        tail_flow_into(prm, geo, x, 6, force)
+        tail_flow_into(prm, geo, geo_row, x, 6, force)
     C_nu_into(prm, x, 6, x_w, term)
     for i in range(6):
         force[i] -= term[i]
@@ -779,21 +782,20 @@ def rk4_step_into(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatAr
     k1, k2, k3, k4, y = work[0], work[1], work[2], work[3], work[4]
     tau_c, force, term = work[5, :6], work[6, :6], work[6, 6:]
     # The flow geometry depends on the held joint kinematics only: once per step, like tau_c.
-    geo = work[_GEO_ROW:]
     tau_tail_into(prm, kin, tau_c)
     if flow_terms_on(prm):
-        tail_flow_geometry_into(prm, kin, geo)
+        tail_flow_geometry_into(prm, kin, work, _GEO_ROW)
     half = 0.5 * dt
-    x_dot_into(x, prm, tau_c, geo, fins, x_w, m_inv, force, term, rot, trans, k1)
+    x_dot_into(x, prm, tau_c, work, _GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k1)
     for i in range(N_STATE):
         y[i] = x[i] + half * k1[i]
-    x_dot_into(y, prm, tau_c, geo, fins, x_w, m_inv, force, term, rot, trans, k2)
+    x_dot_into(y, prm, tau_c, work, _GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k2)
     for i in range(N_STATE):
         y[i] = x[i] + half * k2[i]
-    x_dot_into(y, prm, tau_c, geo, fins, x_w, m_inv, force, term, rot, trans, k3)
+    x_dot_into(y, prm, tau_c, work, _GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k3)
     for i in range(N_STATE):
         y[i] = x[i] + dt * k3[i]
-    x_dot_into(y, prm, tau_c, geo, fins, x_w, m_inv, force, term, rot, trans, k4)
+    x_dot_into(y, prm, tau_c, work, _GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k4)
     sixth = dt / 6.0
     for i in range(N_STATE):
         out[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
