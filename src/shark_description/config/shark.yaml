@@ -173,7 +173,7 @@ formulations:
     stabilizer: {value: true, source: "chosen: the aft lifting surface that gives the positive static margin (stabilizer.span)"}
     free_surface: {value: true, source: "chosen: a rising shark floats awash instead of leaving the water"}
     six_dof: {value: true, source: "model notes section 3: the emulator runs all six degrees of freedom"}
-    tail_cross_flow: {value: false, source: "docs/turning.md"}
-    tail_trailing_edge: {value: false, source: "docs/turning.md"}
-    speed_scaled_derivatives: {value: false, source: "docs/turning.md"}
+    tail_cross_flow: {value: false, source: "not adopted (docs/turning.md): with speed-scaled derivatives it turns at 1.33 BL at 0.2 Hz, 12 deg, about the same at every frequency, but its yaw recoil rolls the 6-DOF shark to 8.9 deg (bound 5) and pitches it to 40 deg in the 1.2 Hz, 30 deg dive (bound 30), for want of a sourced roll damping"}
+    tail_trailing_edge: {value: false, source: "not adopted (docs/turning.md): bounded in 6-DOF, but the trend with frequency stays reversed (16.8 BL at 0.2 Hz, 1.6 at 1.2 Hz) and it is a second thrust mechanism: its calibrated 0.101 m links would put the stabilizer where its static margin no longer beats the Munk moment"}
+    speed_scaled_derivatives: {value: false, source: "not adopted (docs/turning.md): alone the turn pirouettes (0.41 BL at 12 deg from 0.6 Hz) and the 1.2 Hz, 30 deg dive rolls 6.9 deg; with the cross flow see tail_cross_flow"}
     link_length: {value: 0.1408, unit: m, source: "calibrated (shark-calibrate --formulation emulator); equals tail.link_length, which the URDF draws"}

@@ -41,7 +41,6 @@ from shark_backend import (
 from shark_control.commands import COMMAND_QOS
 from shark_description.errors import ParameterError
 from shark_description.parameters import SharkParameters, load_parameters
-from shark_sim.batch import Leg, simulate_legs
 
 GaitCommand = message('shark_interfaces/msg/GaitCommand')
 BarycenterCommand = message('shark_interfaces/msg/BarycenterCommand')
@@ -174,7 +173,6 @@ class MissionNode(Node):
         now = self._now_ns()
         if not self._starts:
             self._plan(now)
-            self._model_thread.start()
         # Each phase's commands go out when the phase before it starts (the first ones at once).
         while self._sent <= len(self._phases) and (self._sent == 0 or now >= self._starts[self._sent - 1]):
             if not self._commands_have_subscribers():
@@ -182,7 +180,7 @@ class MissionNode(Node):
             self._waiting_logged = False
             self._send(self._sent)
             self._sent += 1
-        if now >= self._starts[-1] and not self._model_thread.is_alive():
+        if now >= self._starts[-1] and not self._model_thread.is_alive():  # a run that never started has none
             for line in summary(self._phases, self._model):
                 print(line, flush=True)
             request_stop()
@@ -197,6 +195,8 @@ class MissionNode(Node):
             return
         phase = self._phases[index]
         phase.started = True
+        if index == 0:  # the mission runs: its model too (a node alone, waiting for subscribers, stays light)
+            self._model_thread.start()
         self.get_logger().info(f'phase {phase.name} from {self._starts[index] / 1e9:g} s: {phase.frequency:g} Hz, '
                                f'offset {phase.offset_deg:g} deg, fins {phase.fin_deg:g} deg, '
                                f'weight {phase.weight:g} m')
@@ -217,6 +217,9 @@ def model_figures(phases: list[Phase], start_delay: float, params: SharkParamete
     model, the barycenter stepper), after ``start_delay`` s with the gait off, in
     6-DOF with the emulator's formulation: what the node graph should print.
     """
+    # numba and the kernel take seconds to import on a loaded machine; the node needs them only here.
+    from shark_sim.batch import Leg, simulate_legs  # noqa: PLC0415
+
     legs = [Leg(start_delay, enable=False)]
     legs += [Leg(p.duration, p.frequency, math.radians(p.offset_deg), math.radians(p.fin_deg), p.weight)
              for p in phases]
