@@ -177,12 +177,12 @@ def test_level_cruise_trimmed_is_faster_than_the_calibration(reproduction: tuple
 def test_calibration_reproduces_the_yaml_value(params: SharkParameters) -> None:
     exp = load_experiments(default_experiment_file(), params)
     settings = (params.gait.max_frequency, exp.duration, exp.dt, exp.sample_period, exp.average_periods)
-    length = params.formulations.emulator.link_length
+    length = params.tail.link_length
     speeds = cruise_speeds(params, [length * 0.97, length, length * 1.03], *settings)
     assert speeds[1] == pytest.approx(1.05, abs=0.002), 'the YAML value is the calibrated one'
     assert np.all(np.diff(speeds) > 0.0)
     # The paper's model never reaches 1.05 m/s; its YAML value is the fastest, within 3 % of it.
-    length = params.formulations.paper.link_length
+    length = params.formulations.paper_link_length
     speeds = cruise_speeds(params, [length * 0.97, length, length * 1.03], *settings,
                            formulation=FormulationName.PAPER)
     assert speeds[1] == pytest.approx(1.05, rel=0.03)

@@ -83,7 +83,7 @@ barycenter:
   microsteps: {value: 8, unit: "1", source: "chosen: 1/8 microstepping driver, 1.25 um of travel per microstep"}
   max_step_rate: {value: 8000, unit: steps/s, source: "chosen: 10 mm/s travel, well inside a small stepper's pull-out torque at 14.8 V"}
   max_step_acceleration: {value: 16000, unit: steps/s^2, source: "chosen: 20 mm/s^2, reaches full speed in 0.5 s"}
-  update_rate: {value: 100.0, unit: Hz, source: "chosen: the device's control loop and state report every 10 ms, fast against the 0.5 s acceleration ramp"}
+  update_rate: {value: 50.0, unit: Hz, source: "chosen: the device's control loop and state report on the servo frame (20 ms), fast against the 0.5 s acceleration ramp; one rate for every actuator lets lockstep hold once a frame (at 100 Hz it held twice, and the main job took about a third longer)"}
 
 gait:
   amplitudes: {value: [8.5, 23.17, 29.27], unit: deg, source: "paper: gait law amplitudes A_1..A_3"}
@@ -155,8 +155,10 @@ tail_flow:
 
 # Two named formulations of the one implementation (model notes sections 3-5; docs/turning.md).
 # paper: the equations as published with the errata fixed, run with the paper's frozen degrees of
-# freedom; emulator: the simulator's physics, bounded in 6-DOF. Each has its own calibrated link length.
+# freedom; emulator: the simulator's physics, bounded in 6-DOF. Each has its own calibrated link length:
+# the emulator's is tail.link_length (the robot's), the paper's paper_link_length.
 formulations:
+  paper_link_length: {value: 0.3449, unit: m, source: "calibrated (shark-calibrate --formulation paper --closest --longest 0.6): with the fins' whole rest drag no link length reaches 1.05 m/s at 1.2 Hz (offset 0, surge-sway-yaw, fins at 0 deg); this one gives the fastest, 1.037 m/s, within 1.2 % of it. Three such links are longer than the robot: the published equations do not reach their own figure with a tail that fits"}
   paper:
     fin_local_flow: {value: false, source: "paper: alpha_pi 'represents the angle of pectoral fin', the geometric angle"}
     fin_rest_drag_in_hull: {value: false, source: "paper: Table 2 computed 'neglecting the effects of pectoral fins', so the fins add their whole C_D(alpha)"}
@@ -166,7 +168,6 @@ formulations:
     tail_cross_flow: {value: false, source: "paper: Lighthill reactive force alone"}
     tail_trailing_edge: {value: false, source: "paper: Lighthill reactive force alone"}
     speed_scaled_derivatives: {value: false, source: "paper: Table 2's constant derivatives"}
-    link_length: {value: 0.3449, unit: m, source: "calibrated (shark-calibrate --formulation paper --closest --longest 0.6): with the fins' whole rest drag no link length reaches 1.05 m/s at 1.2 Hz (offset 0, surge-sway-yaw, fins at 0 deg); this one gives the fastest, 1.037 m/s, within 1.2 % of it. Three such links are longer than the robot: the published equations do not reach their own figure with a tail that fits"}
   emulator:
     fin_local_flow: {value: true, source: "chosen: a fin meets the flow at its angle minus the local flow angle, which keeps the 6-DOF pitch stable (model notes section 5)"}
     fin_rest_drag_in_hull: {value: true, source: "chosen: the emulator reads Table 2 as whole-robot figures with the fins at rest"}
@@ -176,4 +177,3 @@ formulations:
     tail_cross_flow: {value: false, source: "not adopted (docs/turning.md): with speed-scaled derivatives it turns at 1.33 BL at 0.2 Hz, 12 deg, about the same at every frequency, but its yaw recoil rolls the 6-DOF shark to 8.9 deg (bound 5) and pitches it to 40 deg in the 1.2 Hz, 30 deg dive (bound 30), for want of a sourced roll damping"}
     tail_trailing_edge: {value: false, source: "not adopted (docs/turning.md): bounded in 6-DOF, but the trend with frequency stays reversed (16.8 BL at 0.2 Hz, 1.6 at 1.2 Hz) and it is a second thrust mechanism: its calibrated 0.101 m links would put the stabilizer where its static margin no longer beats the Munk moment"}
     speed_scaled_derivatives: {value: false, source: "not adopted (docs/turning.md): alone the turn pirouettes (0.41 BL at 12 deg from 0.6 Hz) and the 1.2 Hz, 30 deg dive rolls 6.9 deg; with the cross flow see tail_cross_flow"}
-    link_length: {value: 0.1408, unit: m, source: "calibrated (shark-calibrate --formulation emulator); equals tail.link_length, which the URDF draws"}

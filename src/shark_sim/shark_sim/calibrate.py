@@ -107,10 +107,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     length = calibrate_link_length(params, args.target, *settings, quiet=args.quiet, high=args.longest,
                                    formulation=formulation, closest=args.closest)
     (check,) = cruise_speeds(params, [length], *settings, formulation=formulation)
-    current = params.formulations.get(formulation).link_length
+    current = params.link_length(formulation)
+    key = 'formulations.paper_link_length' if formulation is FormulationName.PAPER else 'tail.link_length'
     print(f'{formulation.value}: link length {length:.4f} m gives {check:.4f} m/s at {frequency:g} Hz '
-          f'(target {args.target} m/s); config/shark.yaml has {current:.4f} m '
-          f'(formulations.{formulation.value}.link_length)')
+          f'(target {args.target} m/s); config/shark.yaml has {current:.4f} m ({key})')
     print(f'  link_length: {{value: {length:.4f}, unit: m, source: '
           f'"calibrated (shark-calibrate --formulation {formulation.value}) ..."}}')
     return 0

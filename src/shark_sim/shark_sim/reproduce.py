@@ -26,7 +26,12 @@ import numpy as np
 import yaml
 
 from shark_description.errors import ParameterError
-from shark_description.parameters import FormulationName, SharkParameters, load_parameters
+from shark_description.parameters import (
+    FormulationName,
+    SharkParameters,
+    add_robot_parameters_argument,
+    load_parameter_files,
+)
 from shark_description.share import share_directory
 from shark_sim import metrics
 from shark_sim.batch import Case, Trajectories, simulate
@@ -278,7 +283,8 @@ def fin_drag_at(params: SharkParameters, angle: float, speed: float = 1.0) -> fl
 def comparison_table(results: dict[str, dict[str, Any]], params: SharkParameters) -> str:
     """Markdown setting the paper, the ``paper`` formulation and the ``emulator`` one side by side, with reasons."""
     pap, emu = results[FormulationName.PAPER.value], results[FormulationName.EMULATOR.value]
-    forms = params.formulations
+    paper_length = params.link_length(FormulationName.PAPER)
+    emulator_length = params.link_length(FormulationName.EMULATOR)
     both = (pap, emu)
     cruise = [max(r['surge'], key=lambda row: row['frequency_hz']) for r in both]
     lin0 = [next(row for row in r['speed_linearity'] if row['offset_deg'] == 0.0) for r in both]
@@ -322,7 +328,7 @@ def comparison_table(results: dict[str, dict[str, Any]], params: SharkParameters
         'simulator\'s physics (fins on their local angle of attack adding C_D(a) - C_D(0), the',
         'aft stabilizer, the free surface), the one that must stay upright in 6-DOF. Each has',
         'its own calibrated tail link length: '
-        f'`paper` {forms.paper.link_length:.4f} m, `emulator` {forms.emulator.link_length:.4f} m.',
+        f'`paper` {paper_length:.4f} m, `emulator` {emulator_length:.4f} m.',
         '',
         '| quantity | paper | `paper` formulation | `emulator` formulation | why they differ |',
         '|---|---|---|---|---|',
@@ -331,7 +337,7 @@ def comparison_table(results: dict[str, dict[str, Any]], params: SharkParameters
             'the calibration target of each. The `paper` fins add their rest drag '
             f'{rest_drag:.2f} N at 1 m/s to the hull\'s {hull_drag:.2f} N; no link length reaches '
             '1.05 m/s against it, so its calibration takes the fastest, '
-            f'{forms.paper.link_length:.3f} m (three links longer than the robot)'),
+            f'{paper_length:.3f} m (three links longer than the robot)'),
         row('time to 95 % of cruise speed', f'about {PAPER_CRUISE_TIME:g} s',
             [f'{_fmt(c["time_to_95_s"], 1)} s' for c in cruise],
             'not tuned; the surge mass is the same, the drag at speed and the tail differ'),
@@ -349,7 +355,7 @@ def comparison_table(results: dict[str, dict[str, Any]], params: SharkParameters
         row(f'yaw rate ({low_f:g} / {high_f:g} Hz, {max_off:g} deg)', 'rises with offset',
             [f'{_fmt(a["yaw_rate_deg_s"], 1)} / {_fmt(b["yaw_rate_deg_s"], 1)} deg/s'
              for a, b in zip(tight_low, tight_high, strict=True)],
-            f'the `paper` tail is {forms.paper.link_length / forms.emulator.link_length:.1f} times longer: '
+            f'the `paper` tail is {paper_length / emulator_length:.1f} times longer: '
             'a larger reactive yaw moment'),
         row(f'diving velocity ({dive_f:g} Hz, fins {dive_a:g} deg)', 'grows with fin angle',
             [f'{_fmt(d, 3)} m/s' for d in dives],
@@ -424,8 +430,13 @@ def finite_or_none(node: object) -> object:
     return node
 
 
-def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = False) -> dict[str, Any]:
-    """Simulate both formulations, compute the metrics and write every artefact into ``out_dir``."""
+def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = False,
+        dask: Any = None) -> dict[str, Any]:
+    """Simulate both formulations, compute the metrics and write every artefact into ``out_dir``.
+
+    ``dask`` (a dask.distributed Client) runs the batch on its cluster instead of in
+    this process: the same trajectories, chunks of cases on the workers.
+    """
     from shark_sim import figures  # noqa: PLC0415 - matplotlib is slow to import; only here
 
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -434,7 +445,13 @@ def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = 
     cases = [case for group in groups.values() for case in group]
     progress = None if quiet else ProgressBar(f'simulating {len(cases)} cases')
     start = time.monotonic()
-    traj = simulate(params, cases, exp.duration, exp.dt, exp.sample_period, progress)
+    if dask is None:
+        traj = simulate(params, cases, exp.duration, exp.dt, exp.sample_period, progress)
+    else:
+        from shark_sim import distributed  # noqa: PLC0415 - dask is slow to import; only when asked for
+
+        traj = distributed.simulate_on(dask, params, cases, exp.duration, exp.dt, exp.sample_period,
+                                       label=None if quiet else f'simulating {len(cases)} cases on Dask')
     sim_seconds = time.monotonic() - start
     results: dict[str, Any] = {}
     first = 0
@@ -442,7 +459,7 @@ def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = 
         part = _subset(traj, first, len(group))
         first += len(group)
         result = compute_metrics(part, exp, params)
-        result['link_length_m'] = params.formulations.get(formulation).link_length
+        result['link_length_m'] = params.link_length(formulation)
         results[formulation.value] = result
         folder = out_dir / formulation.value
         folder.mkdir(exist_ok=True)
@@ -463,16 +480,16 @@ def default_experiment_file() -> Path:
 
 def add_input_arguments(parser: argparse.ArgumentParser) -> None:
     """The options every command reading the parameter and experiment files takes."""
-    parser.add_argument('--params', type=Path, default=None, help='robot parameter file')
+    add_robot_parameters_argument(parser)
     parser.add_argument('--experiments', type=Path, default=None, help='experiment file')
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
 
 
-def load_inputs(prog: str, params_file: Path | None,
+def load_inputs(prog: str, params_files: Sequence[Path],
                 experiments_file: Path | None) -> tuple[SharkParameters, Experiments] | None:
-    """Load the parameter and experiment files for a command; report errors and return None."""
+    """Load the parameter files (base, overlays) and the experiment file for a command; report errors, return None."""
     try:
-        params = load_parameters(params_file)
+        params = load_parameter_files(params_files)
         return params, load_experiments(experiments_file or default_experiment_file(), params)
     except (ParameterError, ExperimentError, OSError) as err:
         print(f'{prog}: {err}', file=sys.stderr)
@@ -485,13 +502,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--out', type=Path, default=Path('out/reproduction'),
                         help='output folder (default: %(default)s)')
     add_input_arguments(parser)
+    parser.add_argument('--dask', action='store_true',
+                        help='run the batch on a local Dask cluster (opt-in: its start-up costs seconds)')
+    parser.add_argument('--scheduler', metavar='ADDRESS', default=None,
+                        help='run the batch on the Dask cluster of this scheduler (implies --dask)')
+    parser.add_argument('--workers', type=int, default=2, help='workers of the local Dask cluster')
     args = parser.parse_args(argv)
     inputs = load_inputs(parser.prog, args.params, args.experiments)
     if inputs is None:
         return 2
     params, exp = inputs
     start = time.monotonic()
-    results = run(args.out, params, exp, args.quiet)
+    if args.dask or args.scheduler:
+        from shark_sim import distributed  # noqa: PLC0415 - dask is slow to import; only when asked for
+
+        with distributed.client(args.scheduler, args.workers) as dask:
+            results = run(args.out, params, exp, args.quiet, dask)
+    else:
+        results = run(args.out, params, exp, args.quiet)
     cruises = ', '.join(
         f'{f.value} {max(results[f.value]["surge"], key=lambda r: r["frequency_hz"])["steady_speed_m_s"]:.3f}'
         for f in FORMULATIONS)

@@ -57,9 +57,8 @@ class Candidate:
         """The parameter set whose emulator formulation has this candidate's switches (and link length)."""
         emulator = replace(params.formulations.emulator, tail_cross_flow=self.cross_flow,
                            tail_trailing_edge=self.trailing_edge, speed_scaled_derivatives=self.speed_scaled)
-        if link_length is not None:
-            emulator = replace(emulator, link_length=link_length)
-        return replace(params, formulations=replace(params.formulations, emulator=emulator))
+        tail = params.tail if link_length is None else replace(params.tail, link_length=link_length)
+        return replace(params, tail=tail, formulations=replace(params.formulations, emulator=emulator))
 
 
 CANDIDATES = (

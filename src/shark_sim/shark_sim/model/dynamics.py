@@ -764,8 +764,8 @@ def rk4_step(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatArray,
 
 # rk4_step_into's scratch rows: k1..k4, the stage state, then tail force, force and term, then one row
 # per element of the tail's flow geometry.
-_GEO_ROW = 7
-RK4_ROWS = _GEO_ROW + N_FLOW_ELEMENTS
+GEO_ROW = 7
+RK4_ROWS = GEO_ROW + N_FLOW_ELEMENTS
 
 
 @_jit
@@ -784,18 +784,18 @@ def rk4_step_into(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatAr
     # The flow geometry depends on the held joint kinematics only: once per step, like tau_c.
     tau_tail_into(prm, kin, tau_c)
     if flow_terms_on(prm):
-        tail_flow_geometry_into(prm, kin, work, _GEO_ROW)
+        tail_flow_geometry_into(prm, kin, work, GEO_ROW)
     half = 0.5 * dt
-    x_dot_into(x, prm, tau_c, work, _GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k1)
+    x_dot_into(x, prm, tau_c, work, GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k1)
     for i in range(N_STATE):
         y[i] = x[i] + half * k1[i]
-    x_dot_into(y, prm, tau_c, work, _GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k2)
+    x_dot_into(y, prm, tau_c, work, GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k2)
     for i in range(N_STATE):
         y[i] = x[i] + half * k2[i]
-    x_dot_into(y, prm, tau_c, work, _GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k3)
+    x_dot_into(y, prm, tau_c, work, GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k3)
     for i in range(N_STATE):
         y[i] = x[i] + dt * k3[i]
-    x_dot_into(y, prm, tau_c, work, _GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k4)
+    x_dot_into(y, prm, tau_c, work, GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k4)
     sixth = dt / 6.0
     for i in range(N_STATE):
         out[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])

@@ -117,7 +117,7 @@ def pack(params: SharkParameters, link_length: float | None = None,
     rb, am, dm = params.rigid_body, params.added_mass, params.damping
     tail, fin, stab, flow = params.tail, params.pectoral_fins, params.stabilizer, params.tail_flow
     form = params.formulations.get(formulation)
-    length = form.link_length if link_length is None else link_length
+    length = params.link_length(formulation) if link_length is None else link_length
     rho = params.environment.rho
     # Lateral areas h L of the links, h the height whose flat-plate added mass pi rho h^2 L / 4 is the
     # paper's A_ci; the caudal fin as a triangle of its chord and height, its area centre 2/3 chord aft.
