@@ -12,6 +12,7 @@ import yaml
 
 from shark_description.errors import ParameterError
 from shark_description.parameters import (
+    FormulationName,
     SharkParameters,
     default_parameter_file,
     load_parameters,
@@ -147,6 +148,32 @@ def test_parameter_sets_are_frozen(params: SharkParameters) -> None:
     with pytest.raises(AttributeError):
         params.rigid_body.mass = 1.0  # type: ignore[misc]
 
+
+def test_formulations_are_switches_with_their_own_calibration(params: SharkParameters) -> None:
+    paper, emulator = params.formulations.paper, params.formulations.emulator
+    for switch in ('fin_local_flow', 'fin_rest_drag_in_hull', 'stabilizer', 'free_surface', 'six_dof'):
+        assert not getattr(paper, switch), switch
+        assert getattr(emulator, switch), switch
+    assert params.link_length(FormulationName.EMULATOR) == params.tail.link_length
+    assert params.link_length(FormulationName.PAPER) == params.formulations.paper_link_length
+    assert params.formulations.paper_link_length > 2 * params.tail.link_length, 'the fins drag the paper harder'
+    assert params.formulations.get(FormulationName.PAPER) is paper
+    assert sources()['formulations.paper_link_length'].startswith('calibrated')
+
+
+@pytest.mark.parametrize('bad', [1, 'yes', None, 0.0])
+def test_a_switch_takes_only_true_or_false(raw: dict[str, Any], bad: object) -> None:
+    data = copy.deepcopy(raw)
+    data['formulations']['paper']['stabilizer']['value'] = bad
+    with pytest.raises(ParameterError, match=r'^formulations\.paper\.stabilizer: expected true or false'):
+        parameters_from_dict(data)
+
+
+def test_a_switch_states_its_source(raw: dict[str, Any]) -> None:
+    data = copy.deepcopy(raw)
+    del data['formulations']['emulator']['free_surface']['source']
+    with pytest.raises(ParameterError, match=r'^formulations\.emulator\.free_surface: expected a mapping'):
+        parameters_from_dict(data)
 
 def _overlay(path: Path, body: dict[str, Any], provenance: bool = True) -> Path:
     document = {'provenance': {'tool': 'test', 'bags': ['b1']}, **body} if provenance else body

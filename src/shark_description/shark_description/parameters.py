@@ -21,6 +21,7 @@ import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from enum import Enum
 from pathlib import Path
 from typing import Any, TypeVar, cast, get_type_hints
 
@@ -161,6 +162,60 @@ class Stabilizer:
 
 
 @dataclass(frozen=True)
+class TailFlow:
+    """The tail's terms in the oncoming flow and the derivatives' speed scaling (docs/turning.md).
+
+    Each is used only by a formulation that switches it on.
+    """
+
+    cross_flow_drag: float = _spec(D.DIMENSIONLESS, 0.0, 3.0)
+    reference_speed: float = _spec(D.VELOCITY, 0.05, 5.0)
+
+
+@dataclass(frozen=True)
+class Formulation:
+    """One named formulation of the equations: the switches of the one implementation, and its calibration.
+
+    ``paper`` is the paper's model with its errata fixed, ``emulator`` the physics
+    the simulator runs (model notes sections 3-5; docs/turning.md).
+    """
+
+    fin_local_flow: bool  # the fins' fit takes the local angle of attack, not the fin angle
+    fin_rest_drag_in_hull: bool  # the hull's derivatives hold the fins' drag at rest: fins add C_D(a) - C_D(0)
+    stabilizer: bool  # the aft horizontal lifting surface
+    free_surface: bool  # buoyancy of the submerged share of the hull
+    six_dof: bool  # bounded in 6-DOF; without, it runs only with the paper's frozen degrees of freedom
+    tail_cross_flow: bool  # resistive cross-flow drag of the tail links and caudal fin
+    tail_trailing_edge: bool  # Lighthill's large-amplitude trailing-edge momentum flux
+    speed_scaled_derivatives: bool  # linear sway, heave, pitch and yaw derivatives scale with speed
+
+
+class FormulationName(Enum):
+    """The formulations of the parameter set."""
+
+    PAPER = 'paper'
+    EMULATOR = 'emulator'
+
+
+@dataclass(frozen=True)
+class Formulations:
+    """The paper's model as published (errata fixed) and the emulator's.
+
+    Each has its own calibrated tail link length: the emulator's is the robot's,
+    ``tail.link_length`` (what the URDF draws and an identification fits), the
+    paper's ``paper_link_length``.
+    """
+
+    paper: Formulation
+    emulator: Formulation
+    paper_link_length: float = _spec(D.LENGTH, 0.02, 1.0)
+
+    def get(self, name: FormulationName) -> Formulation:
+        """The formulation called ``name``."""
+        return self.paper if name is FormulationName.PAPER else self.emulator
+
+
+@dataclass(frozen=True)
 class Barycenter:
     """Stepper, lead screw and movable weight (section 7)."""
 
@@ -293,9 +348,28 @@ class SharkParameters:
     altimeter: Altimeter
     battery: Battery
     electrical: Electrical
+    tail_flow: TailFlow
+    formulations: Formulations
+
+    def link_length(self, formulation: FormulationName) -> float:
+        """The calibrated tail link length (m) of ``formulation``."""
+        if formulation is FormulationName.PAPER:
+            return self.formulations.paper_link_length
+        return self.tail.link_length
 
 
 T = TypeVar('T')
+
+
+def _switch_value(key: str, entry: object) -> bool:
+    """A ``{value: true|false, source: ...}`` switch."""
+    if not isinstance(entry, dict) or set(entry) != {'value', 'source'}:
+        raise ParameterError(key, 'expected a mapping with exactly value (true or false) and source')
+    if not isinstance(entry['value'], bool):
+        raise ParameterError(key, f'expected true or false, got {entry["value"]!r}')
+    if not str(entry['source']).strip():
+        raise ParameterError(key, 'empty source: say why the switch is set so')
+    return bool(entry['value'])
 
 
 def _entry_value(key: str, entry: object, spec: dict[str, Any]) -> float | tuple[float, ...]:
@@ -360,6 +434,8 @@ def _build(cls: type[T], data: object, prefix: str) -> T:
         hint = hints[name]
         if dataclasses.is_dataclass(hint):
             kwargs[name] = _build(cast(type, hint), data[name], key)
+        elif hint is bool:
+            kwargs[name] = _switch_value(key, data[name])
         else:
             kwargs[name] = _entry_value(key, data[name], dict(fld.metadata))
     return cls(**kwargs)

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -42,6 +43,8 @@ from shark_backend import (
     run_node,
 )
 from shark_control.commands import COMMAND_QOS
+from shark_description.errors import ParameterError
+from shark_description.parameters import SharkParameters, load_parameters
 from shark_sim.excitation import EXCITATION
 
 GaitCommand = message('shark_interfaces/msg/GaitCommand')
@@ -65,6 +68,20 @@ class Phase:
     yaw_rates: list[float] = field(default_factory=list)
     depths: list[float] = field(default_factory=list)
 
+
+@dataclass(frozen=True)
+class Figures:
+    """A phase's summary figures: mean speed (m/s) and yaw rate (deg/s, REP-103: port positive), depth change (m)."""
+
+    speed: float
+    yaw_rate: float
+    depth_change: float
+
+
+# Speeds and yaw rates are averaged from this long after a phase's start (s).
+SETTLE = 5.0
+# The simulator's initial_depth in its params file (config/shark.yaml of shark_sim), m.
+MODEL_INITIAL_DEPTH = 5.0
 
 # Cruise and turn hold depth with the fins at their zero-lift angle, -C_L(0)/C_L' = 5.6 deg.
 TRIM_DEG = 5.6
@@ -95,15 +112,29 @@ class MissionNode(Node):
         self._weight = self.create_publisher(BarycenterCommand, 'barycenter/command', COMMAND_QOS)
         self.create_subscription(Odometry, 'odom', self._on_odom, 10)
         self.create_subscription(PoseWithCovarianceStamped, 'depth/pose', self._on_depth, qos_profile_sensor_data)
+        self.declare_parameter('model_initial_depth', MODEL_INITIAL_DEPTH, ParameterDescriptor(
+            description="the simulator's initial depth, m, for the batch model's figures beside the measured ones",
+            floating_point_range=[FloatingPointRange(from_value=0.5, to_value=100.0, step=0.0)]))
         self.declare_parameter('start_delay', 3.0, ParameterDescriptor(
             description='ROS time to wait before the first phase, s (lets subscribers such as a recorder match)',
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=600.0, step=0.0)]))
         self._start_delay = float(self.get_parameter('start_delay').value)
+        self._model_depth = float(self.get_parameter('model_initial_depth').value)
         # Phase starts (ROS time, ns; the last entry is the end), fixed at the first tick.
         self._starts: list[int] = []
         self._sent = 0  # phases whose commands went out (the end's disable included, as one more)
         self._waiting_logged = False
+        # The batch model's figures for the same schedule, computed beside the run (compiling the
+        # kernel can take a while on a cold cache); the summary waits for them, ticking, never blocking.
+        self._model: list[Figures] | None = None
+        self._model_thread = threading.Thread(target=self._compute_model, name='mission-model', daemon=True)
         self.create_timer(0.1, self._tick)
+
+    def _compute_model(self) -> None:
+        try:
+            self._model = model_figures(self._phases, self._start_delay, load_parameters(), self._model_depth)
+        except (ParameterError, ValueError, OSError) as err:  # the summary still prints the measured figures
+            self.get_logger().warning(f'no model figures for the summary: {err}')
 
     def _now_ns(self) -> int:
         return int(self.get_clock().now().nanoseconds)
@@ -118,7 +149,7 @@ class MissionNode(Node):
 
     def _on_odom(self, msg: Any) -> None:
         running = self._phase_at(msg.header.stamp)
-        if running is not None and running[1] > 5.0:
+        if running is not None and running[1] > SETTLE:
             twist = msg.twist.twist
             running[0].speeds.append(math.hypot(twist.linear.x, twist.linear.y))
             running[0].yaw_rates.append(twist.angular.z)
@@ -158,8 +189,8 @@ class MissionNode(Node):
             self._waiting_logged = False
             self._send(self._sent)
             self._sent += 1
-        if now >= self._starts[-1]:
-            for line in summary(self._phases):
+        if now >= self._starts[-1] and not self._model_thread.is_alive():  # a run that never started has none
+            for line in summary(self._phases, self._model):
                 print(line, flush=True)
             request_stop()
 
@@ -173,6 +204,8 @@ class MissionNode(Node):
             return
         phase = self._phases[index]
         phase.started = True
+        if index == 0:  # the mission runs: its model too (a node alone, waiting for subscribers, stays light)
+            self._model_thread.start()
         self.get_logger().info(f'phase {phase.name} from {self._starts[index] / 1e9:g} s: {phase.frequency:g} Hz, '
                                f'offset {phase.offset_deg:g} deg, fins {phase.fin_deg:g} deg, '
                                f'weight {phase.weight:g} m')
@@ -185,18 +218,55 @@ class MissionNode(Node):
         self._weight.publish(weight)
 
 
-def summary(phases: list[Phase]) -> list[str]:
-    """One line per phase: mean speed and yaw rate after 5 s, depth change."""
-    lines = ['mission summary (speeds and yaw rates after the first 5 s of each phase):']
+def model_figures(phases: list[Phase], start_delay: float, params: SharkParameters,
+                  initial_depth: float = MODEL_INITIAL_DEPTH) -> list[Figures]:
+    """The batch model's figures for each phase of the same schedule, measured the same way.
+
+    One shark through the phases on the graph's actuation (servo frames, servo
+    model, the barycenter stepper), after ``start_delay`` s with the gait off, in
+    6-DOF with the emulator's formulation: what the node graph should print.
+    """
+    # numba and the kernel take seconds to import on a loaded machine; the node needs them only here.
+    from shark_sim.batch import Leg, simulate_legs  # noqa: PLC0415
+
+    legs = [Leg(start_delay, enable=False)]
+    legs += [Leg(p.duration, p.frequency, math.radians(p.offset_deg), math.radians(p.fin_deg), p.weight)
+             for p in phases]
+    traj = simulate_legs(params, legs, initial_depth)
+    x = traj.x[0]
+    out = []
+    start = start_delay
     for phase in phases:
+        end = start + phase.duration
+        window = (traj.t > start + SETTLE) & (traj.t < end)
+        first, last = np.searchsorted(traj.t, [start, end])
+        last = min(int(last), len(traj.t) - 1)
+        speed = float(np.mean(np.hypot(x[window, 6], x[window, 7]))) if window.any() else math.nan
+        yaw = -math.degrees(float(np.mean(x[window, 11]))) if window.any() else math.nan  # FRD r to FLU
+        out.append(Figures(speed, yaw, float(x[last, 2] - x[int(first), 2])))
+        start = end
+    return out
+
+
+def summary(phases: list[Phase], model: list[Figures] | None = None) -> list[str]:
+    """One line per phase: mean speed and yaw rate after 5 s, depth change; the model's beside each."""
+    lines = ['mission summary (speeds and yaw rates after the first 5 s of each phase'
+             + ('; the batch model\'s figure for the same phase in brackets):' if model else '):')]
+    for i, phase in enumerate(phases):
         if not phase.started:
             lines.append(f'  {phase.name:8s} {phase.duration:5.1f} s  not run: its commands had no subscriber')
             continue
         speed = float(np.mean(phase.speeds)) if phase.speeds else math.nan
         yaw = math.degrees(float(np.mean(phase.yaw_rates))) if phase.yaw_rates else math.nan
         depth = (phase.depths[-1] - phase.depths[0]) if len(phase.depths) > 1 else math.nan
-        lines.append(f'  {phase.name:8s} {phase.duration:5.1f} s  speed {speed:5.2f} m/s  '
-                     f'yaw rate {yaw:+6.2f} deg/s  depth change {depth:+6.2f} m')
+        if model is None:
+            lines.append(f'  {phase.name:8s} {phase.duration:5.1f} s  speed {speed:5.2f} m/s  '
+                         f'yaw rate {yaw:+6.2f} deg/s  depth change {depth:+6.2f} m')
+        else:
+            m = model[i]
+            lines.append(f'  {phase.name:8s} {phase.duration:5.1f} s  speed {speed:5.2f} m/s ({m.speed:5.2f})  '
+                         f'yaw rate {yaw:+6.2f} deg/s ({m.yaw_rate:+6.2f})  '
+                         f'depth change {depth:+6.2f} m ({m.depth_change:+6.2f})')
     return lines
 
 
