@@ -17,6 +17,9 @@ from shark_sim.model.vehicle import pack
 REACHES_INTO_DDS = re.compile(
     r'^\s*(from|import)\s+(cyclonedds|shark_backend\.(dds|_dds)\b|shark_backend import dds\b)', re.MULTILINE)
 
+MAX_DOMAIN = 232  # the last domain id Cyclone DDS's default port mapping allows
+DOMAIN_SPAN = 13  # the highest offset a test module adds to the run's base domain
+
 
 def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
     """Under rclpy, leave out the DDS backend's own tests.
@@ -60,9 +63,11 @@ def dds_env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
 
     config = tmp_path_factory.mktemp('dds') / 'cyclonedds.xml'
     config.write_text(CYCLONE_LOOPBACK, encoding='utf-8')
-    # Valid domains end at 232 and a run takes up to 13 from its base; parallel runs differ by pid, or by
-    # SHARK_TEST_DOMAIN where two runs on one machine must not meet at all.
+    # Parallel runs differ by pid, or by SHARK_TEST_DOMAIN where two runs on one machine must not meet at all.
     domain = int(os.environ.get('SHARK_TEST_DOMAIN', 100 + os.getpid() % 100))
+    if not 0 <= domain <= MAX_DOMAIN - DOMAIN_SPAN:
+        raise pytest.UsageError(f'SHARK_TEST_DOMAIN {domain}: a run takes domains up to {DOMAIN_SPAN} above its base, '
+                                f'and DDS domains end at {MAX_DOMAIN}; give 0 to {MAX_DOMAIN - DOMAIN_SPAN}')
     env = {**os.environ, 'CYCLONEDDS_URI': config.as_uri(), 'ROS_DOMAIN_ID': str(domain),
            'PYTHONUNBUFFERED': '1'}
     os.environ.update({'CYCLONEDDS_URI': env['CYCLONEDDS_URI'], 'ROS_DOMAIN_ID': env['ROS_DOMAIN_ID']})
