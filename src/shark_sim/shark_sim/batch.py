@@ -141,12 +141,7 @@ def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, pr
                             bank[3 + j, servo.S_TARGET_RATE] = 0.0
                             bank[3 + j, servo.S_AGE] = 0.0
                     servo.servo_step_into(bank, servo_limits, dt)
-                    for j in range(3):
-                        kin[j] = bank[j, servo.S_ANGLE]
-                        kin[3 + j] = bank[j, servo.S_RATE]
-                        kin[6 + j] = bank[j, servo.S_ACCELERATION]
-                    for j in range(2):
-                        surfaces[j] = bank[3 + j, servo.S_ANGLE]
+                    servo.vehicle_inputs_into(bank, kin, surfaces)
                 dyn.rk4_step_into(x, prm_i, kin, surfaces, x_w[i], m_inv, dt, work, rot, trans, x)
                 step += 1
             samples[i, sample] = x
@@ -376,12 +371,7 @@ def _advance_driven(states: np.ndarray, servos: np.ndarray, prm: np.ndarray, lim
         tau_c = np.empty(6)
         force = np.empty(6)
         term = np.empty(6)
-        for j in range(3):
-            kin[j] = bank[j, servo.S_ANGLE]
-            kin[3 + j] = bank[j, servo.S_RATE]
-            kin[6 + j] = bank[j, servo.S_ACCELERATION]
-        for j in range(2):
-            surfaces[j] = bank[3 + j, servo.S_ANGLE]
+        servo.vehicle_inputs_into(bank, kin, surfaces)
         kt = 0
         kf = 0
         kw = 0
@@ -420,12 +410,7 @@ def _advance_driven(states: np.ndarray, servos: np.ndarray, prm: np.ndarray, lim
             if moved:
                 m_inv = dyn.masked_inverse(dyn.mass_matrix(prm_i, x_w), mask[i])
             servo.servo_step_into(bank, lim, dt)
-            for j in range(3):
-                kin[j] = bank[j, servo.S_ANGLE]
-                kin[3 + j] = bank[j, servo.S_RATE]
-                kin[6 + j] = bank[j, servo.S_ACCELERATION]
-            for j in range(2):
-                surfaces[j] = bank[3 + j, servo.S_ANGLE]
+            servo.vehicle_inputs_into(bank, kin, surfaces)
             dyn.rk4_step_into(x, prm_i, kin, surfaces, x_w, m_inv, dt, work, rot, trans, x)
 
 

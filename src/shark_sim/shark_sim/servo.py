@@ -73,6 +73,19 @@ def servo_step(bank: FloatArray, lim: FloatArray, dt: float) -> FloatArray:
     return out
 
 
+@njit(cache=True, nogil=True, inline='always')  # inlined into the kernels' inner loops, as the copies were
+def vehicle_inputs_into(bank: FloatArray, kin: FloatArray, fins: FloatArray) -> None:
+    """The vehicle's inputs from the robot's bank: the tail joints' angles, rates and accelerations into
+    ``kin`` (9,) in that order, the fin angles into ``fins`` (2,). Compiled, for the stepping loops."""
+    n_tail = TAIL.stop - TAIL.start
+    for j in range(n_tail):
+        kin[j] = bank[TAIL.start + j, S_ANGLE]
+        kin[n_tail + j] = bank[TAIL.start + j, S_RATE]
+        kin[2 * n_tail + j] = bank[TAIL.start + j, S_ACCELERATION]
+    for j in range(FINS.stop - FINS.start):
+        fins[j] = bank[FINS.start + j, S_ANGLE]
+
+
 @njit(cache=True, nogil=True)
 def servo_step_into(bank: FloatArray, lim: FloatArray, dt: float) -> None:
     """:func:`servo_step` in place: each row is read whole before it is written."""

@@ -71,17 +71,10 @@ def advance_steps(x: FloatArray, prm: FloatArray, mask: FloatArray, bank: FloatA
     work = np.empty((dyn.RK4_ROWS, dyn.N_STATE))
     rot, trans = np.empty((3, 3)), np.empty((3, 3))
     kin = np.empty(dyn.N_KIN)
-    n_tail = servo.TAIL.stop - servo.TAIL.start
-    n_fins = servo.FINS.stop - servo.FINS.start
-    fins = np.empty(n_fins)
+    fins = np.empty(servo.FINS.stop - servo.FINS.start)
     for k in range(steps):
         servo.servo_step_into(bank, lim, dt)
-        for j in range(n_tail):
-            kin[j] = bank[servo.TAIL.start + j, servo.S_ANGLE]
-            kin[n_tail + j] = bank[servo.TAIL.start + j, servo.S_RATE]
-            kin[2 * n_tail + j] = bank[servo.TAIL.start + j, servo.S_ACCELERATION]
-        for j in range(n_fins):
-            fins[j] = bank[servo.FINS.start + j, servo.S_ANGLE]
+        servo.vehicle_inputs_into(bank, kin, fins)
         dyn.rk4_step_into(x, prm, kin, fins, x_w, m_inv, dt, work, rot, trans, x)
         if diverging(x):
             return k + 1
