@@ -344,8 +344,7 @@ class Simulation:
         if output is _Output.CONTACT:
             return self._contact(x)
         if output is _Output.IMU:
-            nu_dot = self._vehicle.nu_dot(self._tail_kinematics(), self._servos[servo.FINS, servo.S_ANGLE],
-                                          self._weight)
+            nu_dot = self._vehicle.nu_dot(*servo.vehicle_inputs(self._servos), self._weight)
             imu, mag = self._sensor_messages.imu(stamp, self._sensors.imu(x, nu_dot))
             self._hold(self._params.imu.latency, (Topic.IMU, imu), (Topic.MAGNETIC_FIELD, mag))
         elif output is _Output.DEPTH:
@@ -374,8 +373,3 @@ class Simulation:
         """Release ``messages`` (stamped at measurement) once the part's latency (s) of sim time has passed."""
         for message in messages:
             self._schedule.hold(self.sim_time + latency, message)
-
-    def _tail_kinematics(self) -> FloatArray:
-        """Tail joint angles, rates and accelerations (9,) from the servos."""
-        tail = self._servos[servo.TAIL]
-        return np.concatenate([tail[:, servo.S_ANGLE], tail[:, servo.S_RATE], tail[:, servo.S_ACCELERATION]])
