@@ -96,3 +96,24 @@ def test_nothing_is_commanded_before_a_setpoint_and_the_sensors(ros_init: Callab
         assert sent[0].frequency == pytest.approx(node._pilot._speed_map.frequency(0.5))
     finally:
         node.destroy_node()
+
+
+def test_robot_parameters_set_the_limits_the_setpoints_meet(ros_init: Callable[..., None], tmp_path: Any) -> None:
+    import yaml
+
+    from shark_description.parameters import default_parameter_file
+
+    overlay = tmp_path / 'sonar.yaml'
+    overlay.write_text(yaml.safe_dump({'provenance': {'tool': 'test'}, 'altimeter': {'range_max': {
+        'value': 12.0, 'unit': 'm', 'source': 'a shorter-range echo sounder'}}}), encoding='utf-8')
+    node = make(ros_init, '-p', f'robot_parameters:={default_parameter_file()}:{overlay}')
+    logged: list[str] = []
+    node.get_logger().warning = logged.append  # type: ignore[method-assign]
+    try:
+        node._on_setpoint(AutopilotSetpoint(mode=1, value=15.0, heading=0.0, speed=0.5))
+        assert node._pilot.setpoint is None
+        assert any('outside [0.5, 12] m' in line for line in logged), logged
+        (frozen,) = node.set_parameters([Parameter('robot_parameters', value='other.yaml')])
+        assert frozen.reason == 'robot_parameters: read at start-up only'
+    finally:
+        node.destroy_node()

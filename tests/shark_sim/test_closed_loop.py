@@ -49,6 +49,20 @@ def test_a_90_deg_heading_step_settles_within_3_deg_in_25_s(params: SharkParamet
     assert (outside[-1] + beat) * 0.01 <= 25.0
 
 
+def test_altitude_hold_over_flat_ground_at_half_a_metre_per_second_within_15_cm(params: SharkParameters) -> None:
+    """The issue's 0.15 m RMS over flat ground; over the reef the climb rate bounds it (test_autopilot_graph)."""
+    ap = default_autopilot(params, SPEED_MAP)
+    flight = fly(params, ap, [(0.0, Setpoint(Mode.ALTITUDE, 2.0, 0.0, 0.5))], 65.0, initial_depth=5.0, seed=7,
+                 seabed=flat_seabed(8.0))
+    held = flight.t > 25.0
+    sonar = params.altimeter
+    x = flight.x[held]
+    # Depth of the echo sounder: the CG's, plus its body offset turned by pitch and roll.
+    probe_depth = x[:, 2] - np.sin(x[:, 4]) * sonar.x + np.cos(x[:, 4]) * np.cos(x[:, 3]) * sonar.z
+    assert np.hypot(x[:, 6], x[:, 7]).mean() == pytest.approx(0.5, abs=0.05)
+    assert rms(8.0 - probe_depth - 2.0) <= 0.15
+
+
 def test_survey_over_flat_ground_keeps_to_its_lanes(params: SharkParameters) -> None:
     plan = SurveyPlan()
     ap = default_autopilot(params, SPEED_MAP)

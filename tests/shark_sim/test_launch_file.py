@@ -121,7 +121,7 @@ def test_excite_runs_the_excitation_mission(actions: list[Any]) -> None:
     assert node_parameters(actions, 'mission_node')['excite'] == 'False'
 
 
-@pytest.mark.parametrize('executable', ['sim_node', 'gait_node', 'barycenter_node'])
+@pytest.mark.parametrize('executable', ['sim_node', 'gait_node', 'barycenter_node', 'autopilot_node'])
 def test_robot_parameters_reach_every_node_of_the_model(actions: list[Any], executable: str) -> None:
     chosen = node_parameters(actions, executable, robot_parameters='/a/base.yaml:/b/overlay.yaml')
     assert chosen['robot_parameters'] == '/a/base.yaml:/b/overlay.yaml'

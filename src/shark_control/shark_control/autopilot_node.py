@@ -58,7 +58,7 @@ from shark_control.autopilot import (
     magnetic_heading,
 )
 from shark_control.commands import COMMAND_QOS, CommandQueue
-from shark_description.parameters import load_parameters
+from shark_description.parameters import ROBOT_PARAMETERS_DESCRIPTION, load_parameter_string
 
 AutopilotSetpoint = message('shark_interfaces/msg/AutopilotSetpoint')
 GaitCommand = message('shark_interfaces/msg/GaitCommand')
@@ -125,7 +125,8 @@ class AutopilotNode(PublishCounts, Node):
 
     def __init__(self) -> None:
         super().__init__('autopilot_node')
-        robot = load_parameters()
+        self.declare_parameter('robot_parameters', '', ParameterDescriptor(description=ROBOT_PARAMETERS_DESCRIPTION))
+        robot = load_parameter_string(str(self.get_parameter('robot_parameters').value))
         fins = robot.pectoral_fins
         defaults = Gains()
         self.declare_parameter('update_rate', 20.0, _range(1.0, 200.0, 'control rate, Hz'))

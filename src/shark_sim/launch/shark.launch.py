@@ -64,7 +64,7 @@ def generate_launch_description() -> LaunchDescription:
              parameters=[params, sim_time, robot]),
         mission,
         Node(package='shark_control', executable='autopilot_node', namespace=namespace, output='screen',
-             parameters=[sim_time], condition=IfCondition(survey)),
+             parameters=[sim_time, robot], condition=IfCondition(survey)),
         survey_node,
         DeclareLaunchArgument('record', default_value='false', description='record every topic with rosbag2'),
         # Receive times must follow the clock the graph runs on: in a free run that is /clock, which Jazzy's

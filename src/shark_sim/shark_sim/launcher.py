@@ -60,7 +60,7 @@ RECORDER_HEAD_START_S = 2.0  # its start-up, imports included, before the graph 
 
 
 # The nodes that read the robot's parameter set (their robot_parameters parameter).
-ROBOT_NODES = ('sim_node', 'gait_node', 'barycenter_node')
+ROBOT_NODES = ('sim_node', 'gait_node', 'barycenter_node', 'autopilot_node')
 
 
 def robot_parameters_rule(files: Sequence[Path]) -> tuple[str, ...]:
