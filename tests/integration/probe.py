@@ -35,10 +35,14 @@ class Probe:
             self.samples[topic].append((time.monotonic(), msg))
         self.node.create_subscription(message(typename), topic, record, qos)
 
-    def publish(self, topic: str, typename: str, qos: QoSProfile | int = 10, **fields: object) -> None:
-        """Publish on ``topic``; its publisher is made on first use, with the QoS given then."""
+    def advertise(self, topic: str, typename: str, qos: QoSProfile | int = 10) -> None:
+        """Make the publisher on ``topic`` now (a lockstepped graph waits for it), unless it exists."""
         if topic not in self._publishers:
             self._publishers[topic] = self.node.create_publisher(message(typename), topic, qos)
+
+    def publish(self, topic: str, typename: str, qos: QoSProfile | int = 10, **fields: object) -> None:
+        """Publish on ``topic``; its publisher is made on first use, with the QoS given then."""
+        self.advertise(topic, typename, qos)
         self._publishers[topic].publish(message(typename)(**fields))
 
     def subscriber_count(self, topic: str) -> int:

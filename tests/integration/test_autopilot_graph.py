@@ -37,16 +37,16 @@ START_DEPTH = 5.0  # m, the CG
 def graph(dds_env: dict[str, str], tmp_path_factory: pytest.TempPathFactory) -> Iterator[Probe]:
     domain = int(dds_env['ROS_DOMAIN_ID']) + 10
     env = {**dds_env, 'ROS_DOMAIN_ID': str(domain)}
-    # At most 3x real time: the autopilot follows /clock outside lockstep, and on a loaded machine a
-    # faster sim leaves it reacting a second late (a heading step then rings instead of settling).
-    params = write_params(tmp_path_factory.mktemp('autopilot') / 'params.yaml', max_real_time_factor=3.0,
-                          initial_depth=START_DEPTH, terrain='reef', terrain_seed=REEF_SEED,
-                          terrain_depth=REEF_DEPTH)
+    # Free-running in lockstep with the autopilot's ticks as well as the servo frames (shark_sim.launcher).
+    params = write_params(tmp_path_factory.mktemp('autopilot') / 'params.yaml', initial_depth=START_DEPTH,
+                          terrain='reef', terrain_seed=REEF_SEED, terrain_depth=REEF_DEPTH)
     running = Graph([*NODES, AUTOPILOT], params, True, env)
     probe = None
     try:
         probe = Probe(domain)
-        probe.watch('odom', 'nav_msgs/msg/Odometry')
+        probe.watch('odom', 'nav_msgs/msg/Odometry', 1000)  # every sample: the beat means count them
+        # The simulator holds at t = 0 until the setpoint has a source.
+        probe.advertise('autopilot/setpoint', 'shark_interfaces/msg/AutopilotSetpoint', COMMAND_QOS)
         probe.spin_until(lambda: len(probe.samples['odom']) > 10, 60.0, 'the free-running graph')
         yield probe
     finally:

@@ -28,11 +28,10 @@ FIGURE = re.compile(r'\[survey_node\]\s+(altitude error RMS|cross-track error RM
 def test_survey_over_the_reef_keeps_its_lanes_and_the_bag_gives_the_same_figures(
         dds_env: dict[str, str], tmp_path: Path, params: SharkParameters) -> None:
     env = {**dds_env, 'ROS_DOMAIN_ID': str(int(dds_env['ROS_DOMAIN_ID']) + 13)}
-    # At most 3x real time, as in test_autopilot_graph: the autopilot is outside lockstep. The shark
-    # starts near the survey's altitude over the seabed at the start (11.1 m deep): the default survey's
-    # descent from 5 m takes most of the first run-in, which this short one has no room for.
+    # The shark starts near the survey's altitude over the seabed at the start (11.1 m deep): the default
+    # survey's descent from 5 m takes most of the first run-in, which this short one has no room for.
     path = write_params(tmp_path / 'params.yaml', terrain='reef', terrain_seed=1, terrain_depth=12.0,
-                        initial_depth=8.5, max_real_time_factor=3.0)
+                        initial_depth=8.5)
     document = yaml.safe_load(path.read_text(encoding='utf-8'))
     document['/**/survey_node'] = {'ros__parameters': {'lanes': 2, 'leg_length': 10.0, 'run_in': 20.0}}
     path.write_text(yaml.safe_dump(document), encoding='utf-8')

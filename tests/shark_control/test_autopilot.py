@@ -13,6 +13,7 @@ from shark_control.autopilot import (
     Gains,
     Limits,
     Mode,
+    SensorGrid,
     Setpoint,
     SpeedMap,
     cross_track,
@@ -195,3 +196,11 @@ def test_altitude_mode_follows_the_seabed_and_skips_pings_without_echo() -> None
     assert ap.estimate.seabed == pytest.approx(9.0)
     assert ap.estimate.altitude == 4.0
     assert ap.update(t).fin_angle > Gains().fin_trim, 'too high: dive'
+
+
+def test_the_sensor_grid_names_the_last_sample_sent() -> None:
+    depth = SensorGrid.of(20.0, 0.04)  # stamped every 50 ms, sent 40 ms later
+    assert depth.last_sent(39_999_999) is None
+    assert depth.last_sent(40_000_000) == 0
+    assert depth.last_sent(89_999_999) == 0
+    assert depth.last_sent(90_000_000) == 50_000_000

@@ -70,7 +70,7 @@ def test_bad_setpoints_and_paths_are_refused_logged_and_the_node_keeps_running(
         assert node.rejected == 5
         good = AutopilotSetpoint(mode=1, value=2.0, heading=math.pi / 2.0, speed=0.5)
         node._on_setpoint(good)
-        node._tick()
+        node._on_timer()
         setpoint = node._pilot.setpoint
         assert setpoint is not None
         assert setpoint.value == 2.0
@@ -84,13 +84,13 @@ def test_nothing_is_commanded_before_a_setpoint_and_the_sensors(ros_init: Callab
     sent: list[Any] = []
     node._gait_pub.publish = sent.append
     try:
-        node._tick()
+        node._on_timer()
         node._on_setpoint(AutopilotSetpoint(mode=0, value=3.0, heading=0.0, speed=0.5))
-        node._tick()
+        node._on_timer()
         assert sent == [], 'no depth or attitude yet: another command source keeps the robot'
         node._pilot.on_depth(0.0, 3.0)
         node._pilot.on_attitude(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        node._tick()
+        node._on_timer()
         assert len(sent) == 1
         assert sent[0].enable
         assert sent[0].frequency == pytest.approx(node._pilot._speed_map.frequency(0.5))
@@ -115,5 +115,34 @@ def test_robot_parameters_set_the_limits_the_setpoints_meet(ros_init: Callable[.
         assert any('outside [0.5, 12] m' in line for line in logged), logged
         (frozen,) = node.set_parameters([Parameter('robot_parameters', value='other.yaml')])
         assert frozen.reason == 'robot_parameters: read at start-up only'
+    finally:
+        node.destroy_node()
+
+
+def test_in_lockstep_a_tick_waits_for_every_sample_sent_by_its_time(ros_init: Callable[..., None]) -> None:
+    from shark_backend import Time
+
+    node = make(ros_init, '-p', 'lockstep:=true')
+    poses: list[Any] = []
+    node._pose_pub.publish = poses.append
+
+    def stamped(typename: str, ns: int, **fields: object) -> Any:
+        msg = message(typename)(**fields)
+        msg.header.stamp = Time(nanoseconds=ns).to_msg()
+        return msg
+
+    imu = 'sensor_msgs/msg/Imu'
+    try:
+        # The tick at 0.1 s: the simulator has sent the IMU sample of 0.09 s (10 ms latency), the depth of
+        # 0.05 s (40 ms) and the echo of 0 s (50 ms; the next, of 0.1 s, goes out at 0.15 s).
+        node._waiting_tick = Time(nanoseconds=100_000_000)
+        node._on_range(stamped('sensor_msgs/msg/Range', 0, range=3.0))
+        node._on_depth(stamped('geometry_msgs/msg/PoseWithCovarianceStamped', 50_000_000))
+        for ms in range(0, 90, 10):
+            node._on_imu(stamped(imu, ms * 1_000_000))
+        assert poses == [], 'the IMU sample of 0.09 s is still out'
+        node._on_imu(stamped(imu, 90_000_000))
+        assert [Time.from_msg(p.header.stamp).nanoseconds for p in poses] == [100_000_000]
+        assert node._waiting_tick is None
     finally:
         node.destroy_node()

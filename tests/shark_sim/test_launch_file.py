@@ -16,6 +16,8 @@ from typing import Any
 
 import pytest
 
+from shark_control.autopilot import UPDATE_RATE
+
 LAUNCH_FILE = Path(__file__).resolve().parents[2] / 'src' / 'shark_sim' / 'launch' / 'shark.launch.py'
 RECORD = ['ros2', 'bag', 'record', '-s', 'mcap', '-a']
 
@@ -136,13 +138,19 @@ def started(actions: list[Any], **arguments: str) -> list[str]:
             if 'condition' not in n.kwargs or n.kwargs['condition'].holds(values)]
 
 
-def test_survey_starts_the_autopilot_and_the_survey_and_arms_the_command_timeout(actions: list[Any]) -> None:
+def test_survey_starts_the_autopilot_arms_the_command_timeout_and_locksteps_on_the_autopilot(
+        actions: list[Any]) -> None:
     assert started(actions, survey='true') == ['sim_node', 'gait_node', 'barycenter_node', 'autopilot_node',
                                                'survey_node']
     assert started(actions) == ['sim_node', 'gait_node', 'barycenter_node']
-    for flag, timeout, factor in (('true', '2.0', '4.0'), ('false', '0.0', '0.0')):
+    for flag, timeout, rate in (('true', '2.0', str(UPDATE_RATE)), ('false', '0.0', '0.0')):
         chosen = node_parameters(actions, 'sim_node', survey=flag)
-        assert (chosen['command_timeout'], chosen['max_real_time_factor']) == (timeout, factor)
+        assert (chosen['command_timeout'], chosen['lockstep_autopilot_rate']) == (timeout, rate)
+    # The autopilot runs on its defaults, so the simulator's lockstep must hold at its default rate.
+    autopilot = node_parameters(actions, 'autopilot_node', survey='true', free_run='true')
+    assert 'update_rate' not in autopilot
+    assert autopilot['lockstep'] == 'True'
+    assert node_parameters(actions, 'autopilot_node', survey='true', free_run='false')['lockstep'] == 'False'
     # The launch ends when the survey node does, as it does with the mission.
     handlers = [a.args[0] for a in actions if type(a) is Action and a.args and isinstance(a.args[0], Action)]
     targets = [h.kwargs['target_action'].kwargs['executable'] for h in handlers]

@@ -49,6 +49,8 @@ from shark_description.parameters import PectoralFins
 # The window the heading is averaged over: one tail-beat period, within these bounds, s.
 MIN_BEAT_WINDOW = 0.25
 MAX_BEAT_WINDOW = 5.0
+# The loops' rate, Hz: the node's default update_rate (a lockstepped simulator holds at each of its ticks).
+UPDATE_RATE = 20.0
 
 
 # The gait law's steady straight-ahead speed at each frequency: the batch model (shark_sim.batch,
@@ -67,6 +69,31 @@ SWAY_PER_YAW_RATE = 0.42  # m/rad
 # -30 deg (0.998 at the trim); with the paper's drag fit C_D(a) that is a hull drag of about 0.14 in the
 # fins' coefficient units (0.12 to 0.15 from the -30, -15 and +30 deg cases).
 FIN_DRAG_SHARE = 0.14
+
+
+@dataclass(frozen=True)
+class SensorGrid:
+    """When a simulator's samples of one sensor go out: stamped every ``period_ns`` from 0, sent ``latency_ns`` later.
+
+    In a lockstepped free run the autopilot's tick at t waits until it holds every sample
+    sent by t: samples of different topics may arrive in any order (DDS orders them per
+    writer only), and a tick run on whichever happened to be there would make the run
+    depend on the machine's load.
+    """
+
+    period_ns: int
+    latency_ns: int
+
+    @classmethod
+    def of(cls, rate: float, latency: float) -> SensorGrid:
+        """The grid of a sensor with ``rate`` (Hz) and ``latency`` (s)."""
+        return cls(round(1e9 / rate), round(latency * 1e9))
+
+    def last_sent(self, t_ns: int) -> int | None:
+        """Stamp (ns) of the last sample sent by ``t_ns`` (ns), None before the first."""
+        if t_ns < self.latency_ns:
+            return None
+        return (t_ns - self.latency_ns) // self.period_ns * self.period_ns
 
 
 class Mode(Enum):

@@ -18,6 +18,13 @@ takes effect at the first tick at or after its header stamp, as the commands do
 reading the node sends nothing, so another command source keeps the robot; once
 active it sends a gait command every tick (firmware command timeouts see it alive).
 
+Each tick's commands are stamped a nanosecond after the tick, so the gait and
+barycenter nodes apply them at their first frame after it, never at a frame of the
+same instant that may have run before the command arrived; the tick's
+``autopilot/pose`` goes out last, stamped with the tick, and tells a lockstepped
+simulator (``lockstep_autopilot_rate``) that the tick is done. A free run in
+lockstep is then the same run however loaded the machine.
+
 Waypoints need a position, and the robot has no position or velocity sensor: the
 node dead-reckons from the speed the gait law gives at the commanded frequency (the
 calibrated speed map below) and the IMU's heading, from ``initial_x``,
@@ -36,6 +43,7 @@ from shark_backend import (
     Node,
     ParameterDescriptor,
     SetParametersResult,
+    Time,
     message,
     qos_profile_sensor_data,
     run_node,
@@ -48,10 +56,13 @@ from shark_control.autopilot import (
     SPEED_OFFSET_LOSS,
     SPEED_TIME_CONSTANT,
     SWAY_PER_YAW_RATE,
+    UPDATE_RATE,
     Autopilot,
+    Command,
     Gains,
     Limits,
     Mode,
+    SensorGrid,
     Setpoint,
     SpeedMap,
     euler_from_quaternion,
@@ -129,7 +140,11 @@ class AutopilotNode(PublishCounts, Node):
         robot = load_parameter_string(str(self.get_parameter('robot_parameters').value))
         fins = robot.pectoral_fins
         defaults = Gains()
-        self.declare_parameter('update_rate', 20.0, _range(1.0, 200.0, 'control rate, Hz'))
+        self.declare_parameter('update_rate', UPDATE_RATE, _range(1.0, 200.0, 'control rate, Hz'))
+        self.declare_parameter('lockstep', False, ParameterDescriptor(
+            description='a lockstepped free-running simulator (its lockstep_autopilot_rate): each tick waits '
+            'until every sensor sample the simulator has sent by its time has come (their rates and latencies '
+            'from the robot parameters), so the run does not depend on the order DDS delivers topics in'))
         self.declare_parameter('max_depth', 20.0, _range(0.5, 300.0, 'deepest depth setpoint accepted, m'))
         self.declare_parameter('heading_source', 'orientation', ParameterDescriptor(
             description='heading from the IMU\'s fused "orientation" or the tilt-compensated "magnetometer"'))
@@ -190,7 +205,17 @@ class AutopilotNode(PublishCounts, Node):
         self.create_subscription(Path, 'autopilot/path', self._on_path, COMMAND_QOS)
         self.create_subscription(PoseStamped, 'autopilot/goal', self._on_goal, COMMAND_QOS)
         self.rejected = 0
-        self.create_timer(1.0 / float(self.get_parameter('update_rate').value), self._tick)
+        # Lockstep: each sensor's sample grid, the stamp (ns) of its latest sample, and a tick waiting for them.
+        self._grids: dict[str, SensorGrid] = {}
+        if self.get_parameter('lockstep').value:
+            self._grids = {'depth': SensorGrid.of(robot.depth_sensor.rate, robot.depth_sensor.latency),
+                           'range': SensorGrid.of(robot.altimeter.rate, robot.altimeter.latency),
+                           'imu': SensorGrid.of(robot.imu.rate, robot.imu.latency)}
+            if self._magnetic:
+                self._grids['mag'] = self._grids['imu']
+        self._latest: dict[str, int] = {}
+        self._waiting_tick: Time | None = None
+        self.create_timer(1.0 / float(self.get_parameter('update_rate').value), self._on_timer)
 
     def _on_parameters(self, params: list[Any]) -> Any:
         """Gains may change while running (the descriptors' ranges apply); the rest is read at start-up."""
@@ -212,11 +237,17 @@ class AutopilotNode(PublishCounts, Node):
 
     def _on_depth(self, msg: Any) -> None:
         self._pilot.on_depth(self._seconds(msg.header.stamp), -float(msg.pose.pose.position.z))
+        self._sample_in('depth', msg.header.stamp)
 
     def _on_range(self, msg: Any) -> None:
         self._pilot.on_range(self._seconds(msg.header.stamp), float(msg.range))
+        self._sample_in('range', msg.header.stamp)
 
     def _on_imu(self, msg: Any) -> None:
+        self._imu(msg)
+        self._sample_in('imu', msg.header.stamp)
+
+    def _imu(self, msg: Any) -> None:
         q = msg.orientation
         phi, theta, psi = euler_from_quaternion(q.x, q.y, q.z, q.w)
         self._attitude = (phi, theta, psi)
@@ -226,6 +257,10 @@ class AutopilotNode(PublishCounts, Node):
             self._pilot.on_attitude(self._seconds(msg.header.stamp), phi, theta, psi, *self._rates)
 
     def _on_mag(self, msg: Any) -> None:
+        self._mag(msg)
+        self._sample_in('mag', msg.header.stamp)
+
+    def _mag(self, msg: Any) -> None:
         if self._attitude is None:
             return
         phi, theta, _ = self._attitude
@@ -271,26 +306,57 @@ class AutopilotNode(PublishCounts, Node):
             self._queued.put(msg.header.stamp, points)
 
     # the loop
-    def _tick(self) -> None:
+    def _sample_in(self, sensor: str, stamp: Any) -> None:
+        """Lockstep: note the sensor's latest stamp, and run a waiting tick once its samples are all in."""
+        if not self._grids:
+            return
+        self._latest[sensor] = Time.from_msg(stamp).nanoseconds
+        if self._waiting_tick is not None and self._samples_in(self._waiting_tick):
+            tick, self._waiting_tick = self._waiting_tick, None
+            self._tick(tick)
+
+    def _samples_in(self, now: Time) -> bool:
+        """Whether every sample the simulator has sent by ``now`` has come."""
+        for sensor, grid in self._grids.items():
+            due = grid.last_sent(now.nanoseconds)
+            if due is not None and self._latest.get(sensor, -1) < due:
+                return False
+        return True
+
+    def _on_timer(self) -> None:
         now = self.get_clock().now()
+        if self._waiting_tick is not None:
+            # The simulator ran on without this tick (its lockstep timed out): run it late rather than never.
+            tick, self._waiting_tick = self._waiting_tick, None
+            self._tick(tick)
+        if self._grids and not self._samples_in(now):
+            self._waiting_tick = now
+            return
+        self._tick(now)
+
+    def _tick(self, now: Time) -> None:
         for item in self._queued.due(now.nanoseconds):
             if isinstance(item, Setpoint):
                 self._pilot.set_setpoint(item)
             else:
                 self._pilot.set_path(item)
         command = self._pilot.update(now.nanoseconds * 1e-9)
-        stamp = now.to_msg()
+        self._send(command, now)
         estimate = self._pilot.estimate
         pose = PoseStamped()
-        pose.header.stamp = stamp
+        pose.header.stamp = now.to_msg()
         pose.header.frame_id = 'odom'
         pose.pose.position.x, pose.pose.position.y = estimate.east, estimate.north
         pose.pose.position.z = -estimate.depth if math.isfinite(estimate.depth) else math.nan
         yaw = math.pi / 2.0 - estimate.heading if math.isfinite(estimate.heading) else 0.0
         pose.pose.orientation.z, pose.pose.orientation.w = math.sin(yaw / 2.0), math.cos(yaw / 2.0)
         self._pose_pub.publish(pose)
+
+    def _send(self, command: Command, now: Time) -> None:
+        """The tick's gait and weight commands, for the frames after ``now``."""
         if self._pilot.setpoint is None or not self._pilot.ready():
             return
+        stamp = Time(nanoseconds=now.nanoseconds + 1).to_msg()
         gait = GaitCommand(frequency=command.frequency, offset=command.offset,
                            pectoral_fin_angle=command.fin_angle, enable=command.frequency > 0.0)
         gait.header.stamp = stamp

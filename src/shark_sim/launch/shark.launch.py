@@ -9,8 +9,8 @@ publish /clock; the other nodes, and the recorder, then use sim time. mission ru
 the default mission and shuts the launch down when it ends; excite runs the
 excitation mission for shark-identify instead (with mission:=true). survey runs the
 autopilot and the lawnmower survey (with the firmware's 2 s command timeout armed, and
-at most 4x real time when free-running, so the autopilot keeps up) and shuts the launch
-down when the survey has printed its figures. robot_parameters is the nodes' robot
+when free-running the simulator in lockstep with the autopilot's ticks too) and shuts
+the launch down when the survey has printed its figures. robot_parameters is the nodes' robot
 parameter files, ':'-separated: a base, then overlays merged over it (empty: the
 packaged set).
 """
@@ -25,6 +25,8 @@ from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
+
+from shark_control.autopilot import UPDATE_RATE
 
 
 def generate_launch_description() -> LaunchDescription:
@@ -56,15 +58,17 @@ def generate_launch_description() -> LaunchDescription:
                                          'lockstep': PythonExpression(["'", free_run, "' == 'true'"]),
                                          'command_timeout': PythonExpression(
                                              ["2.0 if '", survey, "' == 'true' else 0.0"]),
-                                         'max_real_time_factor': PythonExpression(
-                                             ["4.0 if '", survey, "' == 'true' else 0.0"])}]),
+                                         # The autopilot runs on its defaults (no parameter file): its rate.
+                                         'lockstep_autopilot_rate': PythonExpression(
+                                             [f"{UPDATE_RATE} if '", survey, "' == 'true' else 0.0"])}]),
         Node(package='shark_control', executable='gait_node', namespace=namespace, output='screen',
              parameters=[params, sim_time, robot]),
         Node(package='shark_control', executable='barycenter_node', namespace=namespace, output='screen',
              parameters=[params, sim_time, robot]),
         mission,
         Node(package='shark_control', executable='autopilot_node', namespace=namespace, output='screen',
-             parameters=[sim_time, robot], condition=IfCondition(survey)),
+             parameters=[sim_time, robot, {'lockstep': PythonExpression(["'", free_run, "' == 'true'"])}],
+             condition=IfCondition(survey)),
         survey_node,
         DeclareLaunchArgument('record', default_value='false', description='record every topic with rosbag2'),
         # Receive times must follow the clock the graph runs on: in a free run that is /clock, which Jazzy's

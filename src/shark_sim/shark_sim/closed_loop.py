@@ -25,7 +25,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from shark_control import gait, stepper
-from shark_control.autopilot import Autopilot, Command, Gains, Limits, Setpoint, SpeedMap, euler_from_quaternion
+from shark_control.autopilot import (
+    UPDATE_RATE,
+    Autopilot,
+    Command,
+    Gains,
+    Limits,
+    Setpoint,
+    SpeedMap,
+    euler_from_quaternion,
+)
 from shark_description.parameters import SharkParameters
 from shark_sim import servo
 from shark_sim.model import dynamics as dyn
@@ -71,7 +80,7 @@ def autopilot_limits(params: SharkParameters, speed_map: SpeedMap, max_depth: fl
 
 def fly(params: SharkParameters, autopilot: Autopilot, schedule: Sequence[tuple[float, Setpoint]],
         duration: float, *, seabed: HeightMap | None = None, initial_depth: float = 5.0, seed: int = 1,
-        path: Sequence[tuple[float, float]] = (), update_rate: float = 20.0) -> Flight:
+        path: Sequence[tuple[float, float]] = (), update_rate: float = UPDATE_RATE) -> Flight:
     """Fly ``duration`` s from rest at ``initial_depth``, giving each setpoint of ``schedule`` at its time.
 
     Args:

@@ -25,6 +25,9 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO
 
+import yaml
+
+from shark_control.autopilot import UPDATE_RATE
 from shark_description.errors import ParameterError
 from shark_description.parameters import add_robot_parameters_argument, load_parameter_files
 from shark_description.share import share_directory
@@ -51,10 +54,8 @@ MISSION = NodeProcess('mission_node', 'shark_sim.mission')
 AUTOPILOT = NodeProcess('autopilot_node', 'shark_control.autopilot_node')
 SURVEY = NodeProcess('survey_node', 'shark_sim.survey_node')
 # A survey runs with the firmware's command timeout armed: the autopilot sends a gait command every tick,
-# so two seconds without one means it died, and the robot surfaces. And free-running at most 4x real
-# time: the autopilot follows /clock outside lockstep, and must not fall behind the simulator.
-SURVEY_SIM = NodeProcess('sim_node', 'shark_sim.sim_node', ('-p', 'command_timeout:=2.0',
-                                                            '-p', 'max_real_time_factor:=4.0'))
+# so two seconds without one means it died, and the robot surfaces.
+SURVEY_SIM = NodeProcess('sim_node', 'shark_sim.sim_node', ('-p', 'command_timeout:=2.0'))
 RECORDER = 'recorder_node'
 RECORDER_HEAD_START_S = 2.0  # its start-up, imports included, before the graph appears
 
@@ -73,6 +74,17 @@ def robot_parameters_rule(files: Sequence[Path]) -> tuple[str, ...]:
 def default_params_file() -> Path:
     """The packaged node parameter file (config/shark.yaml of shark_sim)."""
     return share_directory('shark_sim', 'config/shark.yaml') / 'config' / 'shark.yaml'
+
+
+def autopilot_rate(params_file: Path) -> float:
+    """The autopilot's update_rate (Hz) in a node parameter file: under a key naming autopilot_node or ``/**``."""
+    document = yaml.safe_load(params_file.read_text(encoding='utf-8')) or {}
+    for key, entry in document.items():
+        if str(key).rsplit('/', 1)[-1] in ('autopilot_node', '**') and isinstance(entry, dict):
+            rate = (entry.get('ros__parameters') or {}).get('update_rate')
+            if rate is not None:
+                return float(rate)
+    return UPDATE_RATE
 
 
 def node_command(node: NodeProcess, params_file: Path, free_run: bool, extra: Sequence[str] = ()) -> list[str]:
@@ -102,6 +114,12 @@ class Graph:
         # A recorder starts first, so it has subscribed before the others publish; ``reverse`` starts the
         # others last to first (a run must not depend on the order).
         ordered = sorted(reversed(nodes) if reverse else nodes, key=lambda n: n.name != RECORDER)
+        if free_run and any(node.name == AUTOPILOT.name for node in nodes):
+            # Lockstep with the autopilot too: the simulator holds at each of its ticks, and each tick waits
+            # for the sensor samples sent by its time.
+            lockstep = {'sim_node': ('-p', f'lockstep_autopilot_rate:={autopilot_rate(params_file)}'),
+                        AUTOPILOT.name: ('-p', 'lockstep:=true')}
+            ordered = [replace(n, extra=(*n.extra, *lockstep.get(n.name, ()))) for n in ordered]
         for node in ordered:
             # Own session: a terminal's Ctrl-C reaches the launcher only, which forwards it once.
             process = subprocess.Popen(node_command(node, params_file, free_run), env=env, text=True,

@@ -65,6 +65,8 @@ UInt32 = message('std_msgs/msg/UInt32')
 String = message('std_msgs/msg/String')
 GaitCommand = message('shark_interfaces/msg/GaitCommand')
 BarycenterCommand = message('shark_interfaces/msg/BarycenterCommand')
+AutopilotSetpoint = message('shark_interfaces/msg/AutopilotSetpoint')
+PoseStamped = message('geometry_msgs/msg/PoseStamped')
 # The last state of what changes rarely reaches a late subscriber (a recorder, a tool).
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -114,9 +116,13 @@ class SimNode(PublishCounts, Node):
             else:
                 # The controllers' timers run on sim time from 0 (rcl's schedule), so each sends the input for
                 # t at sim time t, stamped t: the gate waits at each input's next period.
-                self._gate = LockstepGate({'tail': 1.0 / self._params.joint_servo.update_rate,
-                                           'fins': 1.0 / self._params.fin_servo.update_rate,
-                                           'weight': 1.0 / self._params.barycenter.update_rate}, start_ns / _NS)
+                periods = {'tail': 1.0 / self._params.joint_servo.update_rate,
+                           'fins': 1.0 / self._params.fin_servo.update_rate,
+                           'weight': 1.0 / self._params.barycenter.update_rate}
+                autopilot_rate = float(self.get_parameter('lockstep_autopilot_rate').value)
+                if autopilot_rate > 0.0:
+                    periods['autopilot'] = 1.0 / autopilot_rate
+                self._gate = LockstepGate(periods, start_ns / _NS)
         self._topic_publishers = {topic: self.create_counted_publisher(kind, name, qos)
                             for topic, (name, kind, qos) in _TOPICS.items()}
         static_qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -140,6 +146,13 @@ class SimNode(PublishCounts, Node):
         self._inputs = {'tail': self.create_subscription(JointState, 'tail/setpoint', self._on_tail, 10),
                         'fins': self.create_subscription(JointState, 'fins/setpoint', self._on_fins, 10),
                         'weight': self.create_subscription(BarycenterState, 'barycenter/state', self._on_weight, 10)}
+        if self._gate is not None and 'autopilot' in self._gate.inputs:
+            # The autopilot's pose closes each of its ticks; its setpoint's source (a survey, a test) is part of
+            # the graph too: a run that started before it would fly its first seconds on no setpoint.
+            self._inputs['autopilot'] = self.create_subscription(PoseStamped, 'autopilot/pose',
+                                                                 self._on_autopilot_pose, 10)
+            self._inputs['setpoint'] = self.create_subscription(AutopilotSetpoint, 'autopilot/setpoint',
+                                                                self._on_autopilot_setpoint, COMMAND_QOS)
         self._tf_static_pub.publish(self._simulation.static_tf())
         # Paced: a 100 Hz tick steps as far as the wall clock has gone. Free: step every spin.
         self._step_timer = self.create_timer(self._pacing.tick if real_time else 0.0, self._tick)
@@ -228,6 +241,10 @@ class SimNode(PublishCounts, Node):
             'for it arrive and at each barycenter period until the weight state for it arrives, so a run is the '
             'same however loaded the machine (the periods are the robot parameters\' servo and barycenter '
             'update rates)'))
+        self.declare_parameter('lockstep_autopilot_rate', 0.0, _range(
+            0.0, 200.0, 'lockstep with an autopilot in the graph: its update_rate, Hz; sim time then also holds '
+            'at t = 0 until autopilot/pose and autopilot/setpoint have a publisher, and at each of the '
+            'autopilot\'s ticks until its autopilot/pose for that tick arrives (0: no autopilot)'))
         self.declare_parameter('lockstep_timeout', 1.0, _range(
             0.01, 60.0, 'lockstep: wall seconds to wait for a frame\'s inputs before running on without them'))
         self.declare_parameter('joint_state_rate', 50.0, _range(1.0, 1000.0, 'joint_states, odom and tf rate, Hz'))
@@ -274,6 +291,12 @@ class SimNode(PublishCounts, Node):
             return
         self._simulation.set_weight(float(msg.position), bool(msg.moving))
         self._note_input('weight', msg)
+
+    def _on_autopilot_pose(self, msg: Any) -> None:
+        self._note_input('autopilot', msg)
+
+    def _on_autopilot_setpoint(self, _msg: Any) -> None:
+        """Nothing to do: the autopilot takes its setpoints; lockstep needs only this topic's publisher."""
 
     def _on_command(self, _msg: Any) -> None:
         self._simulation.note_command()
