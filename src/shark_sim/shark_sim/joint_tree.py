@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from shark_sim.frames import axis_angle_quaternion, quaternion_from_matrix, quaternion_multiply, rpy_matrix
@@ -64,6 +65,14 @@ def read_joints(path: Path) -> list[UrdfJoint]:
     return joints
 
 
+@njit(cache=True, nogil=True, error_model='numpy')
+def _revolute_rotations(values: FloatArray, slots: NDArray[np.intp], origins: FloatArray, axes: FloatArray,
+                        angles: FloatArray) -> None:
+    """Each revolute joint's rotation, its origin's then the angle about its axis, into its slot of ``values``."""
+    for k in range(slots.shape[0]):
+        values[slots[k]:slots[k] + 4] = quaternion_multiply(origins[k], axis_angle_quaternion(axes[k], angles[k]))
+
+
 def _transforms(count: int) -> list[str]:
     return [f'transforms[{i}]' for i in range(count)]
 
@@ -90,6 +99,23 @@ class JointTree:
         self._tf = self._tf_template(frames)
         self._tf_values = self._tf.writer([p for t in _transforms(len(frames)) for p in (
             *_paths(f'{t}.transform.translation', _XYZ), *_paths(f'{t}.transform.rotation', _XYZW))])
+        # /tf's numbers in the writer's order: odom -> base_link's translation and rotation, then each moving
+        # joint's. What never moves (a revolute joint's translation, a prismatic one's rotation) is set here once;
+        # the revolute rotations are one compiled call per message (50 Hz on every sim second).
+        self._tf_numbers = np.zeros(7 * len(frames))
+        revolute = [(k, j) for k, j in enumerate(self._moving) if j.kind != 'prismatic']
+        self._prismatic = [(7 * (k + 1), j, self._index.get(j.name)) for k, j in enumerate(self._moving)
+                           if j.kind == 'prismatic']
+        for k, joint in enumerate(self._moving):
+            start = 7 * (k + 1)
+            self._tf_numbers[start:start + 3] = joint.xyz
+            self._tf_numbers[start + 3:start + 7] = self._origins[joint.name]
+        self._revolute_slots = np.array([7 * (k + 1) + 3 for k, _ in revolute], dtype=np.intp)
+        self._revolute_origins = np.array([self._origins[j.name] for _, j in revolute]).reshape(-1, 4)
+        self._revolute_axes = np.array([j.axis for _, j in revolute], dtype=np.float64).reshape(-1, 3)
+        # Where each revolute joint's angle is in the positions (the last, always 0.0, for a name not reported).
+        self._revolute_index = np.array([self._index.get(j.name, len(names)) for _, j in revolute], dtype=np.intp)
+        self._angles = np.zeros(len(names) + 1)
 
     @staticmethod
     def _tf_template(frames: list[tuple[str, str]]) -> Template:
@@ -104,17 +130,17 @@ class JointTree:
 
     def tf(self, ns: int, base_xyz: FloatArray, base_quaternion: FloatArray, positions: FloatArray) -> bytes:
         """/tf: odom -> base_link, then each moving joint at its position (absent names: 0)."""
-        values = [base_xyz, base_quaternion]
-        for joint in self._moving:
-            index = self._index.get(joint.name)
+        values = self._tf_numbers
+        values[0:3] = base_xyz
+        values[3:7] = base_quaternion
+        for start, joint, index in self._prismatic:
             q = float(positions[index]) if index is not None else 0.0
-            origin = self._origins[joint.name]
-            if joint.kind == 'prismatic':
-                values += [joint.xyz + joint.rotation @ (joint.axis * q), origin]
-            else:
-                values += [joint.xyz, quaternion_multiply(origin, axis_angle_quaternion(joint.axis, q))]
+            values[start:start + 3] = joint.xyz + joint.rotation @ (joint.axis * q)
+        self._angles[:-1] = positions
+        _revolute_rotations(values, self._revolute_slots, self._revolute_origins, self._revolute_axes,
+                            self._angles[self._revolute_index])
         self._tf.stamp(ns)
-        self._tf_values(np.concatenate(values))
+        self._tf_values(values)
         return self._tf.payload()
 
     def tf_static(self, ns: int) -> bytes:

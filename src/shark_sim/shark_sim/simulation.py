@@ -147,6 +147,10 @@ class Simulation:
         self._weight = 0.0
         self._weight_moving = False
         self._steps = 0
+        self._started = False  # whether the outputs of t = 0 went out (the first advance)
+        # One step's messages, sent together once its outputs are all taken: back-to-back writes cost the
+        # transport less than the same writes spread between the samples' computations.
+        self._outbox: list[tuple[Topic, bytes]] = []
         self.diverged: str | None = None  # why stepping stopped, once the state left the physical
         self._notify: Notify = notify if notify is not None else (lambda _text: None)
         self.terrain = config.terrain or TerrainSpec(kind=TerrainKind.FLAT, seabed_depth=config.seabed_depth)
@@ -170,6 +174,9 @@ class Simulation:
         self._sensor_messages = SensorMessages(params, self._sensors)
         self._joint_tree = JointTree(default_urdf_file(), TAIL_JOINTS + FIN_JOINTS + (WEIGHT_JOINT,))
         self._odometry = Odometry()
+        # The joints' positions and rates in joint_states' order, the servos' then the weight's (rate 0).
+        self._joint_positions = np.zeros(servo.N_BANK + 1)
+        self._joint_rates = np.zeros(servo.N_BANK + 1)
         self._schedule: OutputSchedule[_Output, tuple[Topic, bytes]] = OutputSchedule(self._dt)
         for output, rate in ((_Output.CONTACT, CONTACT_RATE), (_Output.IMU, params.imu.rate),
                              (_Output.DEPTH, params.depth_sensor.rate),
@@ -257,12 +264,13 @@ class Simulation:
         outputs and releases then happen at the same steps, in the same order. Stops at
         the first step whose state diverges and sets :attr:`diverged`; no output after it.
         """
-        if self.diverged is None:
+        if not self._started and self.diverged is None:
+            self._started = True
             x = self._vehicle.state
             if diverging(x):  # a start that is already beyond the physical publishes nothing
                 self.diverged = divergence(x)
                 return
-            self._publish_due(x)  # the outputs of t = 0 on the first call; none after
+            self._publish_due(x)  # the outputs of t = 0; after a chunk, its own call publishes what is due
         end = self._steps + steps
         while self._steps < end and self.diverged is None:
             chunk = min(end, self._schedule.next_event(self._steps)) - self._steps
@@ -275,11 +283,22 @@ class Simulation:
 
     def _publish_due(self, x: FloatArray) -> None:
         """Sample the outputs due now from state ``x`` (an output may correct it: the seabed's contact), then
-        send the samples whose latency is over."""
+        send this step's messages, those made now and the samples whose latency is over, in that order."""
+        outbox = self._outbox
         for output in self._schedule.due(self.sim_time):
             x = self._sample(output, x)
-        for topic, payload in self._schedule.released(self.sim_time):
-            self._emit(topic, payload)
+        outbox += self._schedule.released(self.sim_time)
+        if outbox:
+            emit = self._emit
+            try:
+                for topic, payload in outbox:
+                    emit(topic, payload)
+            finally:
+                outbox.clear()
+
+    def _send(self, topic: Topic, payload: bytes) -> None:
+        """Queue a message of this step, to go out with the step's others (:meth:`_publish_due`)."""
+        self._outbox.append((topic, payload))
 
     def _contact(self, x: FloatArray) -> FloatArray:
         """Keep the hull out of the seabed; a new collision is said once and counted. The corrected state."""
@@ -292,7 +311,7 @@ class Simulation:
             self._notify(f'collision {self.contacts.collisions} with the seabed at t = {self.sim_time:.3f} s: north '
                          f'{contact.point[0]:.2f} m, east {contact.point[1]:.2f} m, depth {contact.point[2]:.2f} m '
                          f'({100 * contact.penetration:.1f} cm in before the correction)')
-            self._emit(Topic.COLLISIONS, count_message(self.contacts.collisions))
+            self._send(Topic.COLLISIONS, count_message(self.contacts.collisions))
         return corrected
 
     def _firmware_frame(self) -> None:
@@ -332,7 +351,7 @@ class Simulation:
         for text in update.reports:
             self._notify(text)
         if update.changed:
-            self._emit(Topic.FAILSAFE, failsafe_message(self.stamp_ns, self.monitor, '; '.join(update.reports)))
+            self._send(Topic.FAILSAFE, failsafe_message(self.stamp_ns, self.monitor, '; '.join(update.reports)))
 
     def _step_chunk(self, steps: int) -> int:
         """``steps`` steps of servos and vehicle, in one compiled call; the steps taken (fewer on divergence)."""
@@ -357,16 +376,18 @@ class Simulation:
             echo = self._sensor_messages.range(stamp, self._sensors.altitude(x, self._echo_seabed))
             self._hold(self._params.altimeter.latency, (Topic.RANGE, echo))
         elif output is _Output.BATTERY:
-            self._emit(Topic.BATTERY, self._battery_message.message(stamp, self.pack.reading()))
+            self._send(Topic.BATTERY, self._battery_message.message(stamp, self.pack.reading()))
         elif output is _Output.FIRMWARE:
             self._firmware_frame()
         else:
-            positions = np.append(self._servos[:, servo.S_ANGLE], self._weight)
-            rates = np.append(self._servos[:, servo.S_RATE], 0.0)
-            self._emit(Topic.JOINT_STATES, self._joint_tree.joint_states(stamp, positions, rates))
+            positions, rates = self._joint_positions, self._joint_rates
+            positions[:-1] = self._servos[:, servo.S_ANGLE]
+            positions[-1] = self._weight
+            rates[:-1] = self._servos[:, servo.S_RATE]
+            self._send(Topic.JOINT_STATES, self._joint_tree.joint_states(stamp, positions, rates))
             position, quaternion = self._odometry.pose(x)
-            self._emit(Topic.ODOMETRY, self._odometry.message(stamp, x, position, quaternion))
-            self._emit(Topic.TF, self._joint_tree.tf(stamp, position, quaternion, positions))
+            self._send(Topic.ODOMETRY, self._odometry.message(stamp, x, position, quaternion))
+            self._send(Topic.TF, self._joint_tree.tf(stamp, position, quaternion, positions))
         return x
 
     def _hold(self, latency: float, *messages: tuple[Topic, bytes]) -> None:

@@ -235,6 +235,35 @@ def deserialize(data: bytes | memoryview, typename: str) -> object:
         raise MessageTypeError(f'cannot deserialize a {typename}: {err}') from err
 
 
+_LITTLE_ENDIAN = b'\x00\x01'  # the XCDR1 encapsulation every ROS 2 writer on x86 and ARM sends
+
+
+@cache
+def deserializer(typename: str) -> Callable[[bytes], object]:
+    """``deserialize`` for one type, with rosbags' look-ups (typestore, message definition) done once.
+
+    A subscription decodes every sample through it; little-endian CDR goes straight to
+    rosbags' generated decoder, with the same checks as :func:`deserialize`, anything
+    else through :func:`deserialize`.
+    """
+    store = typestore()
+    definition = store.get_msgdef(typename)
+    decode, cls = definition.deserialize_cdr_le, definition.cls
+
+    def fast(data: bytes) -> object:
+        if data[:2] != _LITTLE_ENDIAN:
+            return deserialize(data, typename)
+        try:
+            message, end = decode(data[4:], 0, cls, store)
+        except Exception as err:  # as deserialize: rosbags raises several kinds for malformed data
+            raise MessageTypeError(f'cannot deserialize a {typename}: {err}') from err
+        if end + 4 + 3 < len(data):
+            raise MessageTypeError(f'cannot deserialize a {typename}: CDR message size mismatch')
+        return message
+
+    return fast
+
+
 def _idl_type(node: tuple[int, Any]) -> object:
     kind, detail = node
     if kind == _NODE_BASE:

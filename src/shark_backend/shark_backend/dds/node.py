@@ -295,17 +295,21 @@ class Publisher:
         self.qos_profile = qos
         self._typename = messages.typename_of(msg_type)
         self._writer = _writer(node.context.participant, 'rt' + topic, self._typename, qos)
+        self._ref = self._writer._ref  # the writer's entity handle, looked up once rather than per write
         self.gid = self._writer.guid.bytes
         # rosbags builds a type's serializer on first use: build it now, not inside the first publish.
         messages.serialize(msg_type(), self._typename)
 
     def publish(self, msg: object) -> None:
         """Serialize and write ``msg``; CDR bytes (as rclpy accepts) go out as they are."""
-        if isinstance(msg, (bytes, bytearray, memoryview)):
-            data = bytes(msg)
+        # Serialized payloads (a simulator's hundreds a sim second) go straight to the writer: Cyclone
+        # copies any contiguous buffer into its own sample, so neither a copy nor a check more is needed.
+        if type(msg) is bytes:
+            ret = ddspy_write(self._ref, msg)
+        elif isinstance(msg, (bytearray, memoryview)):
+            ret = ddspy_write(self._ref, bytes(msg))
         else:
-            data = messages.serialize(msg, self._typename)
-        ret = ddspy_write(self._writer._ref, data)
+            ret = ddspy_write(self._ref, messages.serialize(msg, self._typename))
         if ret < 0:
             raise BackendError(f'write on {self.topic_name} failed with DDS return code {ret}')
 
@@ -332,28 +336,46 @@ class Subscription:
         self._reader = DataReader(participant, _topic(participant, 'rt' + topic, self._typename),
                                   qos.dds_policies(_user_data(self._typename)))
         self.gid = self._reader.guid.bytes
+        self._ref = self._reader._ref
+        # All the reader's history can hold in one take: a smaller batch caps a fast topic's rate.
+        self._batch = max(qos.depth, 256)
         self.condition = ReadCondition(self._reader, _ANY)
+        self._decode = messages.deserializer(self._typename)
         if not raw:  # and its deserializer, not inside the first callback
-            messages.deserialize(messages.serialize(msg_type(), self._typename), self._typename)
+            self._decode(messages.serialize(msg_type(), self._typename))
         # rclpy passes the message info (timestamps) to callbacks that take a second argument.
         self.with_info = len(inspect.signature(callback).parameters) >= 2
 
-    def take(self) -> list[tuple[bytes, dict[str, int]]]:
-        """Raw samples waiting: CDR bytes and rclpy's message info (source and receive time, ns)."""
-        # All the reader's history can hold in one call: a smaller batch caps a fast topic's rate.
-        got = ddspy_take(self._reader._ref, _ANY, max(self.qos_profile.depth, 256))
+    def _take_raw(self) -> list[Any]:
+        got = ddspy_take(self._ref, _ANY, self._batch)
         if isinstance(got, int):
             raise BackendError(f'take on {self.topic_name} failed with DDS return code {got}')
+        return got
+
+    def take(self) -> list[tuple[bytes, dict[str, int]]]:
+        """Raw samples waiting: CDR bytes and rclpy's message info (source and receive time, ns)."""
+        got = self._take_raw()
         received = time.time_ns()
         return [(data, {'source_timestamp': info.source_timestamp, 'received_timestamp': received})
                 for data, info in got if info.valid_data]
+
+    def dispatch(self) -> None:
+        """Call back with each sample waiting; the message info only for a callback that takes it."""
+        if self.with_info:
+            for data, info in self.take():
+                self.callback(data if self.raw else self._decode(data), info)  # type: ignore[call-arg]
+            return
+        callback, decode = self.callback, self._decode
+        for data, info in self._take_raw():
+            if info.valid_data:
+                callback(data if self.raw else decode(data))
 
     def get_publisher_count(self) -> int:
         """Matched writers."""
         return len(self._reader.get_matched_publications())
 
     def deserialize(self, data: bytes) -> object:
-        return messages.deserialize(data, self._typename)
+        return self._decode(data)
 
     def destroy(self) -> None:
         _delete(self.condition)
@@ -564,7 +586,7 @@ class Node:
         subscription = Subscription(self, msg_type, self.resolve_topic_name(topic), callback,
                                     as_profile(qos_profile), raw)
         self.subscriptions.append(subscription)
-        self.context.waits.attach(subscription.condition, self, lambda: _dispatch(subscription))
+        self.context.waits.attach(subscription.condition, self, subscription.dispatch)
         self.context.publish_graph()
         return subscription
 
@@ -794,15 +816,6 @@ class Node:
         event.stamp = self._clock.now().to_msg()
         self._parameter_events.publish(event)
         return SetParametersResult(successful=True)
-
-
-def _dispatch(subscription: Subscription) -> None:
-    for data, info in subscription.take():
-        msg = data if subscription.raw else subscription.deserialize(data)
-        if subscription.with_info:
-            subscription.callback(msg, info)  # type: ignore[call-arg]
-        else:
-            subscription.callback(msg)
 
 
 def _spin_once(node: Node, timeout_sec: float | None) -> None:
