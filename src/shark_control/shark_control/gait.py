@@ -19,6 +19,7 @@ Disabled, the amplitudes drop out and the tail holds the offset.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -50,6 +51,9 @@ N_KIN = 3 * 3  # joint angles, rates, accelerations of the three joints
 _TWO_PI = 2.0 * math.pi
 # Cached to disk; releases the GIL; numpy semantics for division by zero (no exception in the hot loop).
 _jit = njit(cache=True, nogil=True, error_model='numpy')
+# The batch's step: no allocation, so no reference counting (see shark_sim.model.dynamics._kernel).
+_STEP_OPTIONS: dict[str, Any] = {'cache': True, 'nogil': True, 'error_model': 'numpy', '_nrt': False}
+_kernel = njit(**_STEP_OPTIONS)
 
 
 def law_vector(gait: Gait, servo: Servo) -> FloatArray:
@@ -71,7 +75,7 @@ def gait_update(state: FloatArray, command: FloatArray, law: FloatArray,
     return new_state, kin
 
 
-@_jit
+@_kernel
 def gait_update_into(state: FloatArray, command: FloatArray, law: FloatArray, dt: float, kin: FloatArray) -> None:
     """:func:`gait_update` in place: advances ``state`` (5,) and writes the kinematics into ``kin`` (9,).
 

@@ -20,6 +20,8 @@ place, for the batch's allocation-free loop.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
@@ -37,6 +39,10 @@ N_LIMITS = 4
 # The robot's bank: rows of the three tail joints, then the port and starboard fins.
 TAIL, FINS = slice(0, 3), slice(3, 5)
 N_BANK = 5
+# The step allocates nothing, so it runs without numba's reference counting (shark_sim.model.dynamics._kernel);
+# numba's stubs do not list the option.
+_STEP_OPTIONS: dict[str, Any] = {'cache': True, 'nogil': True, '_nrt': False}
+_kernel = njit(**_STEP_OPTIONS)
 
 
 def bank_limits(params: SharkParameters) -> FloatArray:
@@ -93,7 +99,7 @@ def vehicle_inputs(bank: FloatArray) -> tuple[FloatArray, FloatArray]:
     return kin, fins
 
 
-@njit(cache=True, nogil=True)
+@_kernel
 def servo_step_into(bank: FloatArray, lim: FloatArray, dt: float) -> None:
     """:func:`servo_step` in place: each row is read whole before it is written."""
     for i in range(bank.shape[0]):

@@ -27,6 +27,7 @@ the same floating-point operations in the same order, hence identical results.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -100,9 +101,18 @@ _TINY_SPEED2 = 1e-12
 
 # Cached to disk; releases the GIL; numpy semantics for division by zero (no exception in the hot loop).
 _jit = njit(cache=True, nogil=True, error_model='numpy')
+# The step's functions allocate nothing, so they run without numba's reference counting (_nrt=False: a
+# function that allocated would fail to compile). With it, every array argument and every row view
+# (work[0]) cost an atomic increment and decrement of the array's count, 22 per x_dot_into call: perf put
+# 40 % of Vehicle.advance in those two atomics (docs/benchmarks.md). The stage's parts are inlined into
+# the step at numba's IR level, which spares the calls that pass each array as seven scalars.
+# numba's stubs do not list _nrt, hence the mapping.
+STEP_OPTIONS: dict[str, Any] = {'cache': True, 'nogil': True, 'error_model': 'numpy', '_nrt': False}
+_kernel = njit(**STEP_OPTIONS)
+_inline = njit(inline='always', **STEP_OPTIONS)
 
 
-@_jit
+@_inline
 def cg_offset(prm: FloatArray, x_w: float) -> float:
     """x_g (m): CG position along body x when the weight sits at ``x_w`` (m)."""
     return float(prm[P_MW] * x_w / prm[P_M])
@@ -121,7 +131,7 @@ def mass_matrix(prm: FloatArray, x_w: float) -> FloatArray:
     return out
 
 
-@_jit
+@_kernel
 def mass_matrix_into(prm: FloatArray, x_w: float, out: FloatArray) -> None:
     """:func:`mass_matrix` written into ``out`` (6, 6)."""
     m = prm[P_M]
@@ -154,7 +164,7 @@ def masked_inverse(mat: FloatArray, mask: FloatArray) -> FloatArray:
     return out
 
 
-@_jit
+@_kernel
 def masked_inverse_into(mat: FloatArray, mask: FloatArray, work: FloatArray, out: FloatArray) -> None:
     """:func:`masked_inverse` written into ``out`` (n, n); ``work`` (n, 2 n) is scratch."""
     n = mat.shape[0]
@@ -191,14 +201,14 @@ def R_zyx(phi: float, theta: float, psi: float) -> FloatArray:
     return out
 
 
-@_jit
+@_kernel
 def R_zyx_into(phi: float, theta: float, psi: float, out: FloatArray) -> None:
     """:func:`R_zyx` written into ``out`` (3, 3)."""
     _rotation_into(math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi),
                    out)
 
 
-@_jit
+@_inline
 def _rotation_into(cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float,
                    out: FloatArray) -> None:
     """R_zyx from the angles' cosines and sines, which x_dot shares with T and g (LLVM does not merge them)."""
@@ -224,13 +234,13 @@ def T_zyx(phi: float, theta: float) -> FloatArray:
     return out
 
 
-@_jit
+@_kernel
 def T_zyx_into(phi: float, theta: float, out: FloatArray) -> None:
     """:func:`T_zyx` written into ``out`` (3, 3)."""
     _euler_rates_into(math.cos(phi), math.sin(phi), math.cos(theta), math.tan(theta), out)
 
 
-@_jit
+@_inline
 def _euler_rates_into(cphi: float, sphi: float, cth: float, tth: float, out: FloatArray) -> None:
     """T_zyx from the angles' cosines, sines and tan(theta)."""
     out[:] = 0.0
@@ -260,7 +270,7 @@ def C_nu(prm: FloatArray, nu: FloatArray, x_w: float) -> FloatArray:
     return out
 
 
-@_jit
+@_inline
 def C_nu_into(prm: FloatArray, vel: FloatArray, nu_at: int, x_w: float, out: FloatArray) -> None:
     """:func:`C_nu` written into ``out`` (6,), nu being ``vel[nu_at:nu_at + 6]``.
 
@@ -306,7 +316,7 @@ def D_nu(prm: FloatArray, nu: FloatArray) -> FloatArray:
     return out
 
 
-@_jit
+@_inline
 def D_nu_into(prm: FloatArray, vel: FloatArray, nu_at: int, out: FloatArray) -> None:
     """:func:`D_nu` written into ``out`` (6,), nu being ``vel[nu_at:nu_at + 6]``."""
     for i in range(6):
@@ -325,7 +335,7 @@ def D_nu_into(prm: FloatArray, vel: FloatArray, nu_at: int, out: FloatArray) -> 
                 out[i] -= extra * prm[P_XU + i] * vel[nu_at + i]
 
 
-@_jit
+@_inline
 def submerged_fraction(prm: FloatArray, z: float) -> float:
     """Share of the hull under water with the CG at depth ``z`` (m, NED).
 
@@ -352,14 +362,14 @@ def g_eta(prm: FloatArray, eta: FloatArray, x_w: float) -> FloatArray:
     return out
 
 
-@_jit
+@_kernel
 def g_eta_into(prm: FloatArray, eta: FloatArray, x_w: float, out: FloatArray) -> None:
     """:func:`g_eta` written into ``out`` (6,); ``eta`` may be a whole state (eta comes first)."""
     phi, theta = eta[3], eta[4]
     _restoring_into(prm, eta[2], math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), x_w, out)
 
 
-@_jit
+@_inline
 def _restoring_into(prm: FloatArray, z: float, cphi: float, sphi: float, cth: float, sth: float,
                     x_w: float, out: FloatArray) -> None:
     """g(eta) from the depth and the roll and pitch cosines and sines."""
@@ -376,7 +386,7 @@ def _restoring_into(prm: FloatArray, z: float, cphi: float, sphi: float, cth: fl
     out[5] = -xg * weight * cth * sphi
 
 
-@_jit
+@_kernel
 def potential_energy(prm: FloatArray, eta: FloatArray, x_w: float) -> float:
     """U(eta) (J) whose gradient g(eta) approximates, gravity at r_g and buoyancy at r_b (submerged hull)."""
     weight = prm[P_M] * prm[P_G]
@@ -401,7 +411,7 @@ def tau_tail(prm: FloatArray, kin: FloatArray) -> FloatArray:
     return out
 
 
-@_jit
+@_kernel
 def tau_tail_into(prm: FloatArray, kin: FloatArray, out: FloatArray) -> None:
     """:func:`tau_tail` written into ``out`` (6,)."""
     length = prm[P_L]
@@ -446,13 +456,13 @@ FLOW_CAUDAL = 3
 FLOW_EDGE = 4
 
 
-@_jit
+@_inline
 def flow_terms_on(prm: FloatArray) -> bool:
     """Whether the formulation has any of the tail's terms in the oncoming flow."""
     return bool(prm[P_CDX] != 0.0 or prm[P_MTE] != 0.0)
 
 
-@_jit
+@_kernel
 def tail_flow_geometry_into(prm: FloatArray, kin: FloatArray, geo: FloatArray, row: int = 0) -> None:
     """The tail's flow elements for the step's joint kinematics into ``geo`` (N_FLOW_ELEMENTS, >= N_FLOW_GEOMETRY).
 
@@ -493,7 +503,7 @@ def tail_flow_geometry_into(prm: FloatArray, kin: FloatArray, geo: FloatArray, r
     _flow_element(geo, row + FLOW_EDGE, px, py, nx, ny, dx, dy, vx, vy)
 
 
-@_jit
+@_kernel
 def _flow_element(geo: FloatArray, k: int, x: float, y: float, nx: float, ny: float, dx: float, dy: float,
                   vx: float, vy: float) -> None:
     geo[k, 0] = x
@@ -506,7 +516,7 @@ def _flow_element(geo: FloatArray, k: int, x: float, y: float, nx: float, ny: fl
     geo[k, 7] = vy
 
 
-@_jit
+@_inline
 def _cross_flow_y(u: float, v: float, r: float, x: float, y: float, nx: float, ny: float,
                   vkx: float, vky: float, coefficient: float) -> tuple[float, float]:
     """(F_x, F_y) of quadratic cross-flow drag, coefficient * |w_n| w_n against n, at point (x, y)."""
@@ -515,7 +525,7 @@ def _cross_flow_y(u: float, v: float, r: float, x: float, y: float, nx: float, n
     return force * nx, force * ny
 
 
-@_jit
+@_inline
 def _edge_flux(u: float, v: float, r: float, x: float, y: float, nx: float, ny: float, dx: float, dy: float,
                vkx: float, vky: float, mass: float) -> tuple[float, float]:
     """(F_x, F_y) of the trailing-edge momentum flux m (w_n u_t n - w_n^2 d / 2) at point (x, y)."""
@@ -558,7 +568,7 @@ def tau_tail_flow(prm: FloatArray, kin: FloatArray, nu: FloatArray) -> FloatArra
     return out
 
 
-@_jit
+@_inline
 def tail_flow_into(prm: FloatArray, geo: FloatArray, row: int, vel: FloatArray, nu_at: int, out: FloatArray) -> None:
     """Add :func:`tau_tail_flow` for the flow geometry in ``geo`` from ``row`` to ``out`` (6,), nu at ``nu_at``."""
     u, v, r = vel[nu_at], vel[nu_at + 1], vel[nu_at + 5]
@@ -588,7 +598,7 @@ def tail_flow_into(prm: FloatArray, geo: FloatArray, row: int, vel: FloatArray, 
     out[5] += n_sum
 
 
-@_jit
+@_inline
 def _add_lifting_surface(out: FloatArray, vel: FloatArray, nu_at: int, rx: float, ry: float, rz: float,
                          area_q: float, incidence: float, local_flow: bool, cl1: float, cl0: float,
                          cd2: float, cd1: float, cd0: float, alpha_max: float) -> None:
@@ -647,7 +657,7 @@ def tau_lift(prm: FloatArray, nu: FloatArray, fins: FloatArray) -> FloatArray:
     return out
 
 
-@_jit
+@_inline
 def tau_lift_into(prm: FloatArray, vel: FloatArray, nu_at: int, fins: FloatArray, out: FloatArray) -> None:
     """:func:`tau_lift` written into ``out`` (6,), nu being ``vel[nu_at:nu_at + 6]``."""
     out[:] = 0.0
@@ -676,7 +686,7 @@ def x_dot(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, fi
     return out
 
 
-@_jit
+@_inline
 def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, geo_row: int, fins: FloatArray,
                x_w: float, m_inv: FloatArray, force: FloatArray, term: FloatArray, rot: FloatArray, trans: FloatArray,
                out: FloatArray) -> None:
@@ -768,7 +778,7 @@ GEO_ROW = 7
 RK4_ROWS = GEO_ROW + N_FLOW_ELEMENTS
 
 
-@_jit
+@_kernel
 def rk4_step_into(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatArray, x_w: float,
                   m_inv: FloatArray, dt: float, work: FloatArray, rot: FloatArray, trans: FloatArray,
                   out: FloatArray) -> None:
