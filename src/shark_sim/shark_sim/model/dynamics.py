@@ -242,13 +242,14 @@ def T_zyx_into(phi: float, theta: float, out: FloatArray) -> None:
 
 @_inline
 def _euler_rates_into(cphi: float, sphi: float, cth: float, tth: float, out: FloatArray) -> None:
-    """T_zyx from the angles' cosines, sines and tan(theta)."""
-    out[:] = 0.0
+    """T_zyx from the angles' cosines, sines and tan(theta); every entry written (no memset call per stage)."""
     out[0, 0] = 1.0
     out[0, 1] = sphi * tth
     out[0, 2] = cphi * tth
+    out[1, 0] = 0.0
     out[1, 1] = cphi
     out[1, 2] = -sphi
+    out[2, 0] = 0.0
     out[2, 1] = sphi / cth
     out[2, 2] = cphi / cth
 
@@ -422,7 +423,8 @@ def tau_tail_into(prm: FloatArray, kin: FloatArray, out: FloatArray) -> None:
     theta = 0.0
     theta_dot = 0.0
     theta_ddot = 0.0
-    out[:] = 0.0
+    for i in range(6):  # a fixed count: the zeros become stores, not a memset call
+        out[i] = 0.0
     for i in range(3):
         theta += kin[i]
         theta_dot += kin[3 + i]
@@ -660,7 +662,8 @@ def tau_lift(prm: FloatArray, nu: FloatArray, fins: FloatArray) -> FloatArray:
 @_inline
 def tau_lift_into(prm: FloatArray, vel: FloatArray, nu_at: int, fins: FloatArray, out: FloatArray) -> None:
     """:func:`tau_lift` written into ``out`` (6,), nu being ``vel[nu_at:nu_at + 6]``."""
-    out[:] = 0.0
+    for i in range(6):  # a fixed count: the zeros become stores, not a memset call per stage
+        out[i] = 0.0
     q_fin = 0.5 * prm[P_RHO] * prm[P_SP]
     for side in range(2):
         ry = -prm[P_YP] if side == 0 else prm[P_YP]
