@@ -25,6 +25,20 @@ def test_cases_are_independent(params: SharkParameters) -> None:
     assert together.t[-1] == pytest.approx(2.0)
 
 
+def test_cases_alike_but_for_their_names_get_the_same_trajectory(params: SharkParameters) -> None:
+    # The batch runs such a case once and copies its row; each name keeps its own row, in order.
+    dive = Case('dive', 0.8, 0.0, math.radians(15), DofSet.FROZEN_ROLL_PITCH)
+    cases = [dive, Case('turn', 0.6, math.radians(8)), dataclasses.replace(dive, name='dive again')]
+    traj = simulate(params, cases, duration=2.0)
+    alone = simulate(params, cases[1:2], duration=2.0)
+    assert [c.name for c in traj.cases] == ['dive', 'turn', 'dive again']
+    np.testing.assert_array_equal(traj.x[0], traj.x[2])
+    np.testing.assert_array_equal(traj.x[1], alone.x[0])
+    assert traj.x[0, -1, 2] > traj.x[0, 0, 2]  # the dive's own trajectory: it sinks
+    traj.x[0, -1, 2] = 0.0
+    assert traj.x[2, -1, 2] != 0.0  # rows of their own, not views of one
+
+
 def test_longer_links_swim_faster(params: SharkParameters) -> None:
     cases = [Case('short', 1.0, dofs=DofSet.HORIZONTAL, link_length=0.10),
              Case('long', 1.0, dofs=DofSet.HORIZONTAL, link_length=0.16)]

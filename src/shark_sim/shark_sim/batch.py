@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
 
 import numpy as np
@@ -186,18 +186,24 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
         msg = (f'joint_servo.update_rate: a servo frame of 1/{params.joint_servo.update_rate:g} s '
                f'must be a whole number of {dt} s steps')
         raise ValueError(msg)
-    frame = np.array([frame_steps if case.actuation is Actuation.SERVO else 0 for case in cases], dtype=np.int64)
+    # Cases that differ in their names only run once: each case's steps depend on its own inputs alone
+    # (tests/shark_sim/test_batch.py), so a copy of the row is the very trajectory it would have had.
+    # The reproduction's groups share 43 of their 342 cases this way (surge and speed at offset 0, ...).
+    distinct: dict[Case, int] = {}
+    rows = [distinct.setdefault(replace(case, name=''), len(distinct)) for case in cases]
+    runs = list(distinct)
+    frame = np.array([frame_steps if case.actuation is Actuation.SERVO else 0 for case in runs], dtype=np.int64)
     servo_limits = np.vstack([servo.limits(params.joint_servo, 3), servo.limits(params.fin_servo, 2)])
-    n = len(cases)
-    prm = np.stack([pack(params, case.link_length, case.formulation) for case in cases])
-    commands = np.array([[case.frequency, case.offset, 1.0] for case in cases])
-    fins = np.array([[case.fin_angle, case.fin_angle] for case in cases])
-    x_w = np.array([case.weight_position for case in cases])
-    mask = np.stack([case.dofs.mask for case in cases])
+    n = len(runs)
+    prm = np.stack([pack(params, case.link_length, case.formulation) for case in runs])
+    commands = np.array([[case.frequency, case.offset, 1.0] for case in runs])
+    fins = np.array([[case.fin_angle, case.fin_angle] for case in runs])
+    x_w = np.array([case.weight_position for case in runs])
+    mask = np.stack([case.dofs.mask for case in runs])
     law = gait.law_vector(params.gait, params.joint_servo)
 
     states = np.zeros((n, dyn.N_STATE))
-    states[:, 2] = [case.initial_depth for case in cases]
+    states[:, 2] = [case.initial_depth for case in runs]
     gait_states = np.zeros((n, gait.N_GAIT_STATE))
     servos = np.tile(servo.at_rest(5), (n, 1, 1))
     samples = np.empty((n, n_samples + 1, dyn.N_STATE))
@@ -211,7 +217,7 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
             for k in range(first, last):
                 progress(k / n_samples)
     t = np.arange(n_samples + 1, dtype=np.float64) * sample_period
-    return Trajectories(t=t, x=samples, cases=tuple(cases))
+    return Trajectories(t=t, x=samples if n == len(cases) else samples[rows], cases=tuple(cases))
 
 
 @dataclass(frozen=True)
