@@ -16,7 +16,7 @@ import pytest
 from shark_description.parameters import FormulationName, SharkParameters
 from shark_sim.calibrate import cruise_speeds
 from shark_sim.figures import COMPARISON_FIGURE, FIGURES
-from shark_sim.reproduce import ExperimentError, default_experiment_file, load_experiments
+from shark_sim.reproduce import ExperimentError, default_experiment_file, draw_in_two_processes, load_experiments
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 
@@ -204,3 +204,17 @@ def test_command_line_reports_bad_input(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert 'shark-reproduce:' in done.stderr
     assert 'nope.yaml' in done.stderr
+
+
+def test_drawings_run_in_two_processes_and_a_failure_fails_the_run(tmp_path: Path) -> None:
+    def fail() -> None:
+        raise OSError('disk full')
+
+    def mark(name: str) -> None:
+        (tmp_path / name).write_text(name, encoding='utf-8')
+
+    draw_in_two_processes([lambda: mark('a'), lambda: mark('b'), lambda: mark('c')])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['a', 'b', 'c']  # the child's files too
+    with pytest.raises(RuntimeError, match='exit code 1'):
+        draw_in_two_processes([fail, lambda: mark('d')])  # the child fails, the parent's drawing still lands
+    assert (tmp_path / 'd').exists()

@@ -15,10 +15,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import multiprocessing
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -430,6 +432,34 @@ def finite_or_none(node: object) -> object:
     return node
 
 
+def draw_in_two_processes(drawings: Sequence[Callable[[], object]]) -> None:
+    """Run the figure drawings, every other one in a forked child: matplotlib is single-threaded, the machine has two
+    cores, and a forked child inherits the trajectories without pickling them. Serial where fork is unavailable.
+
+    Raises:
+        RuntimeError: the child failed (its traceback is on stderr).
+
+    """
+    if len(drawings) < 2 or 'fork' not in multiprocessing.get_all_start_methods():
+        for draw in drawings:
+            draw()
+        return
+    child = multiprocessing.get_context('fork').Process(target=_draw_all, args=(drawings[0::2],))
+    child.start()
+    try:
+        _draw_all(drawings[1::2])
+    finally:
+        child.join()
+    if child.exitcode != 0:
+        msg = f'figures: the drawing process failed with exit code {child.exitcode}'
+        raise RuntimeError(msg)
+
+
+def _draw_all(drawings: Sequence[Callable[[], object]]) -> None:
+    for draw in drawings:
+        draw()
+
+
 def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = False,
         dask: Any = None) -> dict[str, Any]:
     """Simulate both formulations, compute the metrics and write every artefact into ``out_dir``.
@@ -454,6 +484,7 @@ def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = 
                                        label=None if quiet else f'simulating {len(cases)} cases on Dask')
     sim_seconds = time.monotonic() - start
     results: dict[str, Any] = {}
+    drawings: list[Callable[[], object]] = []
     first = 0
     for formulation, group in groups.items():
         part = _subset(traj, first, len(group))
@@ -463,8 +494,9 @@ def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = 
         results[formulation.value] = result
         folder = out_dir / formulation.value
         folder.mkdir(exist_ok=True)
-        figures.write_all(folder, part, result)
-    figures.write_comparison(out_dir / figures.COMPARISON_FIGURE, results)
+        drawings.append(partial(figures.write_all, folder, part, result))
+    drawings.append(partial(figures.write_comparison, out_dir / figures.COMPARISON_FIGURE, results))
+    draw_in_two_processes(drawings)
     (out_dir / 'comparison.md').write_text(comparison_table(results, params), encoding='utf-8')
     results['run'] = {'cases': len(cases), 'duration_s': exp.duration, 'dt_s': exp.dt,
                       'case_steps': len(cases) * round(exp.duration / exp.dt), 'wall_time_s': sim_seconds}
