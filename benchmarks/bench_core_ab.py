@@ -2,6 +2,12 @@
 
     git worktree add /tmp/before <rev>
     .venv/bin/python benchmarks/bench_core_ab.py /tmp/before . --runs 5
+    .venv/bin/python benchmarks/bench_core_ab.py /tmp/before . --runs 5 --bare
+
+With ``--bare`` each run times the bare model instead, the single vehicle's compiled
+chunk (``Vehicle.advance``: servo bank and RK4, 100 sim seconds in one call, as
+bench_graph.py's bare-model factor), whose sim seconds per CPU second are its
+real-time factor at 1 kHz.
 
 Each run is a fresh process that imports the checkout's packages (``src/<pkg>``),
 builds :class:`shark_sim.simulation.Simulation` (compiling or loading its kernels),
@@ -35,11 +41,30 @@ sim.advance(20000)
 print(20.0 / (time.process_time() - start))
 '''
 
+BARE_CHILD = '''
+import time
+import numpy as np
+from shark_description.parameters import load_parameters
+from shark_sim import servo
+from shark_sim.model.vehicle import Vehicle
+params = load_parameters()
+state = np.zeros(12)
+state[2] = 5.0
+vehicle = Vehicle(params, state=state)
+lim = servo.bank_limits(params)
+bank = servo.with_setpoint(servo.at_rest(servo.N_BANK), servo.TAIL, np.array([0.3, 0.4, 0.5]),
+                          np.array([1.0, 1.0, 1.0]))
+vehicle.advance(bank, lim, 0.0, 1e-3, 10)
+start = time.process_time()
+vehicle.advance(bank, lim, 0.0, 1e-3, 100000)
+print(100.0 / (time.process_time() - start))
+'''
 
-def core_factor(checkout: Path) -> float:
-    """Sim seconds per CPU second of one run of ``checkout``'s simulation core."""
+
+def core_factor(checkout: Path, child: str = CHILD) -> float:
+    """Sim seconds per CPU second of one run of ``checkout``'s simulation core (or of ``child``'s code)."""
     path = os.pathsep.join(str(checkout / 'src' / package) for package in PACKAGES)
-    done = subprocess.run([sys.executable, '-c', CHILD], env={**os.environ, 'PYTHONPATH': path}, cwd=checkout,
+    done = subprocess.run([sys.executable, '-c', child], env={**os.environ, 'PYTHONPATH': path}, cwd=checkout,
                           capture_output=True, text=True, timeout=600, check=True)
     return float(done.stdout.split()[-1])
 
@@ -49,11 +74,13 @@ def main() -> int:
     parser.add_argument('before', type=Path, help='the baseline checkout')
     parser.add_argument('after', type=Path, help='the checkout to compare with it')
     parser.add_argument('--runs', type=int, default=5, help='runs of each, alternated')
+    parser.add_argument('--bare', action='store_true', help='time the bare model (Vehicle.advance) instead')
     args = parser.parse_args()
+    child = BARE_CHILD if args.bare else CHILD
     results: dict[str, list[float]] = {'before': [], 'after': []}
     for run in range(args.runs):
         for name, values in results.items():
-            values.append(core_factor(getattr(args, name).resolve()))
+            values.append(core_factor(getattr(args, name).resolve(), child))
             print(f'run {run + 1}/{args.runs} {name}: {values[-1]:.1f} sim s per CPU s', flush=True)
     for name, values in results.items():
         runs = ', '.join(f'{v:.0f}' for v in values)
