@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from enum import Enum
 
+import numba
 import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
@@ -191,7 +192,15 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
     # The reproduction's groups share 43 of their 342 cases this way (surge and speed at offset 0, ...).
     distinct: dict[Case, int] = {}
     rows = [distinct.setdefault(replace(case, name=''), len(distinct)) for case in cases]
-    runs = list(distinct)
+    # prange gives each thread one contiguous block of the runs; dealt out in turn, every block gets the
+    # same mix of cheap and costly cases (the reproduction lists its cheaper surge-sway-yaw cases first:
+    # in order, its two halves took 0.27 and 0.35 CPU s for 4 sim s on one thread, dealt out 0.34 and 0.33).
+    threads = numba.get_num_threads()
+    order = [k for first in range(threads) for k in range(first, len(distinct), threads)]
+    slot = {k: j for j, k in enumerate(order)}
+    everything = list(distinct)
+    runs = [everything[k] for k in order]
+    rows = [slot[k] for k in rows]
     frame = np.array([frame_steps if case.actuation is Actuation.SERVO else 0 for case in runs], dtype=np.int64)
     servo_limits = np.vstack([servo.limits(params.joint_servo, 3), servo.limits(params.fin_servo, 2)])
     n = len(runs)
@@ -217,7 +226,8 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
             for k in range(first, last):
                 progress(k / n_samples)
     t = np.arange(n_samples + 1, dtype=np.float64) * sample_period
-    return Trajectories(t=t, x=samples if n == len(cases) else samples[rows], cases=tuple(cases))
+    in_order = rows == list(range(len(cases)))
+    return Trajectories(t=t, x=samples if in_order else samples[rows], cases=tuple(cases))
 
 
 @dataclass(frozen=True)
