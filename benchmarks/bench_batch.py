@@ -5,8 +5,9 @@
 Reports case-steps per second (one case advanced by one 1 ms RK4 step, gait law
 included) for N = 1, 100, 1000, 10000 vehicles, the naive baseline (the very same
 source interpreted by CPython: a child process with NUMBA_DISABLE_JIT=1 loops over
-cases and steps), their ratio to it and to N = 1, the single-vehicle step the
-simulator node uses as a real-time factor at 1 kHz, and shark-reproduce's wall time
+cases and steps), their ratio to it and to N = 1, the single vehicle as a real-time
+factor at 1 kHz (one call a step, ``Vehicle.step``, and the simulator's compiled chunk,
+``Vehicle.advance``), and shark-reproduce's wall time
 (with a warm numba cache) beside its start-up: the first batch call of a fresh
 process, with an empty cache (compiling) and with the cache filled. Each figure
 is measured ``--repeat`` times and the median printed; every figure comes from this
@@ -32,6 +33,7 @@ import numpy as np
 # imports give it the same functions as plain Python.
 from shark_control import gait
 from shark_description.parameters import load_parameters
+from shark_sim import servo
 from shark_sim.batch import _advance
 from shark_sim.model import dynamics as dyn
 from shark_sim.model.vehicle import DofSet, Vehicle, pack
@@ -91,6 +93,23 @@ def single_step_rate(budget_s: float = 2.0) -> float:
             vehicle.step(kin, fins, 0.0, DT)
         best = max(best, 5000 / (time.perf_counter() - start))
     return best
+
+
+def chunk_rate(seconds: float = 20.0) -> float:
+    """Steps/s of Vehicle.advance, the simulator's compiled chunk (servo bank and RK4), as bench_graph.py's bare
+    model: a fresh vehicle, tail setpoints once, ``seconds`` of sim time in one call."""
+    params = load_parameters()
+    state = np.zeros(dyn.N_STATE)
+    state[2] = 5.0
+    vehicle = Vehicle(params, state=state)
+    lim = servo.bank_limits(params)
+    bank = servo.with_setpoint(servo.at_rest(servo.N_BANK), servo.TAIL, np.array([0.3, 0.4, 0.5]),
+                               np.array([1.0, 1.0, 1.0]))
+    Vehicle(params, state=state).advance(bank.copy(), lim, 0.0, DT, 10)  # compile, or load the cache
+    steps = round(seconds / DT)
+    start = time.perf_counter()
+    vehicle.advance(bank, lim, 0.0, DT, steps)
+    return steps / (time.perf_counter() - start)
 
 
 def naive_rate_in_child(cases: int = 20, steps: int = 50) -> float:
@@ -160,6 +179,7 @@ def main() -> int:
         rate, rate_all = median_of(args.repeat, lambda n=n: batch_rate(n))
         rows.append({'n': n, 'case_steps_per_s': rate, 'runs': rate_all})
     single, single_all = median_of(args.repeat, single_step_rate)
+    chunk, chunk_all = median_of(args.repeat, chunk_rate)
     one = float(rows[0]['case_steps_per_s'])  # type: ignore[arg-type]
     print(f'medians of {args.repeat} runs each')
     print(f'naive per-case Python loop (same source, no JIT): {naive:12.4g} case-steps/s')
@@ -169,10 +189,14 @@ def main() -> int:
         row['speedup_vs_naive'] = rate / naive
         row['speedup_vs_n1'] = rate / one
         print(f'{row["n"]:>6} {rate:>14.4g} {rate / naive:>10.0f} {rate / one:>8.2f}')
-    print(f'single-vehicle step: {single:.4g} steps/s = {single / 1000:.0f}x real time at 1 kHz')
+    print(f'single-vehicle step, one call a step (Vehicle.step): {single:.4g} steps/s = '
+          f'{single / 1000:.0f}x real time at 1 kHz')
+    print(f'single vehicle, compiled chunk (Vehicle.advance): {chunk:.4g} steps/s = '
+          f'{chunk / 1000:.0f}x real time at 1 kHz')
     figures: dict[str, object] = {'repeat': args.repeat, 'naive_case_steps_per_s': naive, 'naive_runs': naive_all,
                                   'batch': rows, 'single_steps_per_s': single, 'single_runs': single_all,
-                                  'single_real_time_factor_1khz': single / 1000}
+                                  'single_real_time_factor_1khz': single / 1000, 'chunk_steps_per_s': chunk,
+                                  'chunk_runs': chunk_all, 'chunk_real_time_factor_1khz': chunk / 1000}
     if not args.no_reproduce:
         def cold() -> float:
             with tempfile.TemporaryDirectory() as cache:
