@@ -799,16 +799,17 @@ def rk4_step_into(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatAr
     if flow_terms_on(prm):
         tail_flow_geometry_into(prm, kin, work, GEO_ROW)
     half = 0.5 * dt
-    x_dot_into(x, prm, tau_c, work, GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k1)
     for i in range(N_STATE):
-        y[i] = x[i] + half * k1[i]
-    x_dot_into(y, prm, tau_c, work, GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k2)
-    for i in range(N_STATE):
-        y[i] = x[i] + half * k2[i]
-    x_dot_into(y, prm, tau_c, work, GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k3)
-    for i in range(N_STATE):
-        y[i] = x[i] + dt * k3[i]
-    x_dot_into(y, prm, tau_c, work, GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k4)
+        y[i] = x[i]
+    # The four stages share one call site: numba types an inlined body once per site, and four sites
+    # of x_dot_into more than doubled the cold compile of the simulator's kernels (15 s to 34 s).
+    for stage in range(4):
+        k = work[stage]
+        x_dot_into(y, prm, tau_c, work, GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k)
+        if stage < 3:
+            c = dt if stage == 2 else half
+            for i in range(N_STATE):
+                y[i] = x[i] + c * k[i]
     sixth = dt / 6.0
     for i in range(N_STATE):
         out[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
