@@ -107,9 +107,9 @@ _jit = njit(cache=True, nogil=True, error_model='numpy')
 # 40 % of Vehicle.advance in those two atomics (docs/benchmarks.md). The stage's parts are inlined into
 # the step at numba's IR level, which spares the calls that pass each array as seven scalars.
 # numba's stubs do not list _nrt, hence the mapping.
-STEP_OPTIONS: dict[str, Any] = {'cache': True, 'nogil': True, 'error_model': 'numpy', '_nrt': False}
-_kernel = njit(**STEP_OPTIONS)
-_inline = njit(inline='always', **STEP_OPTIONS)
+_STEP_OPTIONS: dict[str, Any] = {'cache': True, 'nogil': True, 'error_model': 'numpy', '_nrt': False}
+_kernel = njit(**_STEP_OPTIONS)
+_inline = njit(inline='always', **_STEP_OPTIONS)
 
 
 @_inline
