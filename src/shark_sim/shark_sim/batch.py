@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
 
+import numba
 import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
@@ -186,18 +187,32 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
         msg = (f'joint_servo.update_rate: a servo frame of 1/{params.joint_servo.update_rate:g} s '
                f'must be a whole number of {dt} s steps')
         raise ValueError(msg)
-    frame = np.array([frame_steps if case.actuation is Actuation.SERVO else 0 for case in cases], dtype=np.int64)
+    # Cases that differ in their names only run once: each case's steps depend on its own inputs alone
+    # (tests/shark_sim/test_batch.py), so a copy of the row is the very trajectory it would have had.
+    # The reproduction's groups share 43 of their 342 cases this way (surge and speed at offset 0, ...).
+    distinct: dict[Case, int] = {}
+    rows = [distinct.setdefault(replace(case, name=''), len(distinct)) for case in cases]
+    # prange gives each thread one contiguous block of the runs; dealt out in turn, every block gets the
+    # same mix of cheap and costly cases (the reproduction lists its cheaper surge-sway-yaw cases first:
+    # in order, its two halves took 0.27 and 0.35 CPU s for 4 sim s on one thread, dealt out 0.34 and 0.33).
+    threads = numba.get_num_threads()
+    order = [k for first in range(threads) for k in range(first, len(distinct), threads)]
+    slot = {k: j for j, k in enumerate(order)}
+    everything = list(distinct)
+    runs = [everything[k] for k in order]
+    rows = [slot[k] for k in rows]
+    frame = np.array([frame_steps if case.actuation is Actuation.SERVO else 0 for case in runs], dtype=np.int64)
     servo_limits = np.vstack([servo.limits(params.joint_servo, 3), servo.limits(params.fin_servo, 2)])
-    n = len(cases)
-    prm = np.stack([pack(params, case.link_length, case.formulation) for case in cases])
-    commands = np.array([[case.frequency, case.offset, 1.0] for case in cases])
-    fins = np.array([[case.fin_angle, case.fin_angle] for case in cases])
-    x_w = np.array([case.weight_position for case in cases])
-    mask = np.stack([case.dofs.mask for case in cases])
+    n = len(runs)
+    prm = np.stack([pack(params, case.link_length, case.formulation) for case in runs])
+    commands = np.array([[case.frequency, case.offset, 1.0] for case in runs])
+    fins = np.array([[case.fin_angle, case.fin_angle] for case in runs])
+    x_w = np.array([case.weight_position for case in runs])
+    mask = np.stack([case.dofs.mask for case in runs])
     law = gait.law_vector(params.gait, params.joint_servo)
 
     states = np.zeros((n, dyn.N_STATE))
-    states[:, 2] = [case.initial_depth for case in cases]
+    states[:, 2] = [case.initial_depth for case in runs]
     gait_states = np.zeros((n, gait.N_GAIT_STATE))
     servos = np.tile(servo.at_rest(5), (n, 1, 1))
     samples = np.empty((n, n_samples + 1, dyn.N_STATE))
@@ -211,7 +226,8 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
             for k in range(first, last):
                 progress(k / n_samples)
     t = np.arange(n_samples + 1, dtype=np.float64) * sample_period
-    return Trajectories(t=t, x=samples, cases=tuple(cases))
+    in_order = rows == list(range(len(cases)))
+    return Trajectories(t=t, x=samples if in_order else samples[rows], cases=tuple(cases))
 
 
 @dataclass(frozen=True)
