@@ -13,12 +13,13 @@ speed-scaled derivatives switched on (docs/turning.md), to price those terms.
 
 from __future__ import annotations
 
-import argparse
 import os
 import statistics
 import subprocess
 import sys
 from pathlib import Path
+
+from ab import checkouts_parser
 
 PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
 CHILD = '''
@@ -50,10 +51,7 @@ def throughput(checkout: Path, terms: str) -> float:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('before', type=Path, help='the baseline checkout')
-    parser.add_argument('after', type=Path, help='the checkout to compare with it (with formulations)')
-    parser.add_argument('--runs', type=int, default=3, help='runs of each, alternated')
+    parser = checkouts_parser(__doc__, 3, 'the checkout to compare with it (with formulations)')
     args = parser.parse_args()
     runs = {'before': (args.before, 'off'), 'after': (args.after, 'off'), 'after, flow terms on': (args.after, 'on')}
     results: dict[str, list[float]] = {name: [] for name in runs}

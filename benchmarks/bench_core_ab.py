@@ -19,12 +19,13 @@ exposes both to the same load. Needs checkouts from the sim_node split (9a12704)
 
 from __future__ import annotations
 
-import argparse
 import os
 import statistics
 import subprocess
 import sys
 from pathlib import Path
+
+from ab import checkouts_parser
 
 PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
 CHILD = '''
@@ -70,10 +71,7 @@ def core_factor(checkout: Path, child: str = CHILD) -> float:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('before', type=Path, help='the baseline checkout')
-    parser.add_argument('after', type=Path, help='the checkout to compare with it')
-    parser.add_argument('--runs', type=int, default=5, help='runs of each, alternated')
+    parser = checkouts_parser(__doc__, 5)
     parser.add_argument('--bare', action='store_true', help='time the bare model (Vehicle.advance) instead')
     args = parser.parse_args()
     child = BARE_CHILD if args.bare else CHILD

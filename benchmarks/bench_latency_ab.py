@@ -14,12 +14,13 @@ The two checkouts alternate, so both see the same neighbours' load.
 
 from __future__ import annotations
 
-import argparse
 import os
 import statistics
 import subprocess
 import sys
 from pathlib import Path
+
+from ab import checkouts_parser
 
 PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
 CHILD = '''
@@ -52,10 +53,7 @@ def latencies(checkout: Path, count: int) -> tuple[float, float, float, float]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('before', type=Path, help='the baseline checkout')
-    parser.add_argument('after', type=Path, help='the checkout to compare with it')
-    parser.add_argument('--runs', type=int, default=3, help='runs of each, alternated')
+    parser = checkouts_parser(__doc__, 3)
     parser.add_argument('--count', type=int, default=2000, help='setpoints (and ping-pongs) in each run')
     args = parser.parse_args()
     results: dict[str, list[tuple[float, float, float, float]]] = {'before': [], 'after': []}

@@ -13,7 +13,6 @@ wrote the same metrics.json (but for the run record) and comparison.md.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import resource
@@ -23,6 +22,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from ab import checkouts_parser
 
 PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
 
@@ -48,10 +49,7 @@ def _artefacts(out: Path) -> tuple[object, str]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('before', type=Path, help='the baseline checkout')
-    parser.add_argument('after', type=Path, help='the checkout to compare with it')
-    parser.add_argument('--runs', type=int, default=3, help='runs of each, alternated')
+    parser = checkouts_parser(__doc__, 3)
     args = parser.parse_args()
     checkouts = {'before': args.before.resolve(), 'after': args.after.resolve()}
     walls: dict[str, list[float]] = {name: [] for name in checkouts}

@@ -18,7 +18,6 @@ is printed too, for a quiet machine. Both checkouts must have the sim_node split
 
 from __future__ import annotations
 
-import argparse
 import os
 import signal
 import statistics
@@ -26,6 +25,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+from ab import checkouts_parser
 
 PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
 CHILD = '''
@@ -92,10 +93,7 @@ def node_factors(checkout: Path, seconds: float) -> tuple[float, float, float]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('before', type=Path, help='the baseline checkout')
-    parser.add_argument('after', type=Path, help='the checkout to compare with it')
-    parser.add_argument('--runs', type=int, default=5, help='runs of each, alternated')
+    parser = checkouts_parser(__doc__, 5)
     parser.add_argument('--seconds', type=float, default=20.0, help='sim seconds timed in each run')
     args = parser.parse_args()
     results: dict[str, list[tuple[float, float, float]]] = {'before': [], 'after': []}
