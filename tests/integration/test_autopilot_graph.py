@@ -138,28 +138,34 @@ def test_heading_step_of_90_deg_settles_within_3_deg(graph: Probe) -> None:
 def test_altitude_hold_over_the_reef_at_half_a_metre_per_second(graph: Probe, params: SharkParameters) -> None:
     """Over the reef the altitude is held on average and the reef kept clear; the issue's 0.15 m RMS is not met.
 
-    The shark descends from the depth hold to 2 m over the reef (about 5 m, at most
-    0.15 m/s at this speed, and settling: 60 s), then flies east across the spurs for
-    60 s more. The mean true clearance lies at or above the setpoint: the echo sounder
+    The depth hold flew east (yaw 0) and the heading step turned the shark north, so
+    this leg runs north along the spurs about 58 m east of the start, down the reef's
+    3 deg slope. The shark descends from the depth hold to 2 m over the reef (about
+    4 m, at most 0.15 m/s at this speed: 40 s), then flies 40 s more, all of it over
+    the height map (its edges run on flat beyond 80 m, which would flatter the
+    figure). The mean true clearance lies at or above the setpoint: the echo sounder
     reports the nearest return in its 30 deg beam, which over rough ground is nearer
-    than the seabed straight below (in process, shark_sim.closed_loop on this path:
-    2.15 to 2.17 m over three noise seeds). The error RMS is what the robot can climb:
-    at 0.5 m/s its fins and weight at full travel give at most 0.10 m/s up and
-    0.12 m/s down (batch model, steady), built up over 5 to 20 s, while the spurs'
-    flanks, crossed at 0.5 m/s, rise at 0.5 m/s and more. In process the error RMS on
-    this path is 0.35 to 0.37 m against the seabed's own 0.35 m about its trend: the
-    loop follows the reef's slope, not its spurs. It swims at 0.45 m/s there, not
-    0.5: the speed map is for trimmed fins, and the fins working over the reef add
-    drag. What must hold: no contact (the clearance never below the echo sounder's
-    0.5 m minimum range), the mean within 0.3 m, and an error RMS within a quarter of
-    the altitude, as the survey's test asks.
+    than the seabed straight below. The error RMS is what the robot can climb: at
+    0.5 m/s its fins and weight at full travel give at most 0.10 m/s up and 0.12 m/s
+    down (batch model, steady), built up over 5 to 20 s, while the spurs' flanks and
+    the coral heads rise at 0.5 m/s and more at this speed. In process
+    (shark_sim.closed_loop, three noise seeds) this leg gives a mean of 2.19 to
+    2.22 m and an error RMS of 0.24 to 0.26 m, against the seabed's own 0.21 to
+    0.23 m about its trend: the loop follows the slope, not the relief; one graph run
+    gave 0.15 m. It swims at 0.44 m/s, not 0.5: the speed map is for trimmed fins,
+    and the fins working over the reef add drag. What must hold: no contact (the
+    clearance never below the echo sounder's 0.5 m minimum range), the mean within
+    0.3 m, and an error RMS within a quarter of the altitude, as the survey's test asks.
     """
     send(graph, Mode.ALTITUDE, 2.0, yaw(graph.samples['odom'][-1][1]), 0.5)
-    run_for(graph, 60.0)
-    odom = run_for(graph, 60.0)
+    run_for(graph, 40.0)
+    odom = run_for(graph, 40.0)
     reef: HeightMap = procedural_reef(REEF_SEED, REEF_DEPTH)
     sonar = params.altimeter
     points = [body_point(m, sonar.x, sonar.z) for m in odom]
+    north_axis, east_axis = reef.axes()
+    assert all(east_axis[0] <= east <= east_axis[-1] and north_axis[0] <= north <= north_axis[-1]
+               for east, north, _ in points), 'the leg left the height map'
     clearance = np.array([float(reef.depth_enu(east, north)) - depth for east, north, depth in points])
     assert clearance.min() >= sonar.range_min
     assert float(np.mean(clearance)) == pytest.approx(2.0, abs=0.3)
