@@ -22,8 +22,11 @@ Each tick's commands are stamped a nanosecond after the tick, so the gait and
 barycenter nodes apply them at their first frame after it, never at a frame of the
 same instant that may have run before the command arrived; the tick's
 ``autopilot/pose`` goes out last, stamped with the tick, and tells a lockstepped
-simulator (``lockstep_autopilot_rate``) that the tick is done. A free run in
-lockstep is then the same run however loaded the machine.
+simulator (``lockstep_autopilot_rate``) that the tick is done. With ``lockstep`` a
+tick also waits for the sensor samples sent by its time, so it never runs on a
+partial set. That still leaves the command and the next frame's /clock racing at
+gait_node (different writers), so a closed-loop free run is not yet the same run
+bit for bit.
 
 Waypoints need a position, and the robot has no position or velocity sensor: the
 node dead-reckons from the speed the gait law gives at the commanded frequency (the

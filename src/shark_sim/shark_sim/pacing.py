@@ -69,11 +69,6 @@ class LockstepGate:
         self.graph_complete = False
         self.held_since: float | None = None  # wall time stepping began to wait, s
 
-    @property
-    def inputs(self) -> tuple[str, ...]:
-        """The inputs' names."""
-        return tuple(self._periods)
-
     def lock_on_graph(self) -> None:
         """Every input has a publisher: the ones for t = 0 are in, the first to wait for is a period on."""
         self.graph_complete = True

@@ -109,6 +109,7 @@ class SimNode(PublishCounts, Node):
         self._duration = float(self.get_parameter('duration').value)
         self._lockstep_timeout = float(self.get_parameter('lockstep_timeout').value)
         start_ns = 0 if not real_time else self.get_clock().now().nanoseconds
+        autopilot_rate = float(self.get_parameter('lockstep_autopilot_rate').value)
         self._gate: LockstepGate | None = None
         if bool(self.get_parameter('lockstep').value):
             if real_time:
@@ -119,7 +120,6 @@ class SimNode(PublishCounts, Node):
                 periods = {'tail': 1.0 / self._params.joint_servo.update_rate,
                            'fins': 1.0 / self._params.fin_servo.update_rate,
                            'weight': 1.0 / self._params.barycenter.update_rate}
-                autopilot_rate = float(self.get_parameter('lockstep_autopilot_rate').value)
                 if autopilot_rate > 0.0:
                     periods['autopilot'] = 1.0 / autopilot_rate
                 self._gate = LockstepGate(periods, start_ns / _NS)
@@ -146,7 +146,7 @@ class SimNode(PublishCounts, Node):
         self._inputs = {'tail': self.create_subscription(JointState, 'tail/setpoint', self._on_tail, 10),
                         'fins': self.create_subscription(JointState, 'fins/setpoint', self._on_fins, 10),
                         'weight': self.create_subscription(BarycenterState, 'barycenter/state', self._on_weight, 10)}
-        if self._gate is not None and 'autopilot' in self._gate.inputs:
+        if self._gate is not None and autopilot_rate > 0.0:
             # The autopilot's pose closes each of its ticks; its setpoint's source (a survey, a test) is part of
             # the graph too: a run that started before it would fly its first seconds on no setpoint.
             self._inputs['autopilot'] = self.create_subscription(PoseStamped, 'autopilot/pose',
