@@ -5,13 +5,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numba
 import numpy as np
 import pytest
 
 from shark_control import gait
 from shark_description.parameters import SharkParameters
-from shark_sim import servo
-from shark_sim.batch import Actuation, Case, simulate
+from shark_sim import batch, servo
+from shark_sim.batch import Actuation, Case, Leg, simulate, simulate_legs
 from shark_sim.model.vehicle import DofSet, Vehicle
 
 
@@ -37,6 +38,28 @@ def test_cases_alike_but_for_their_names_get_the_same_trajectory(params: SharkPa
     assert traj.x[0, -1, 2] > traj.x[0, 0, 2]  # the dive's own trajectory: it sinks
     traj.x[0, -1, 2] = 0.0
     assert traj.x[2, -1, 2] != 0.0  # rows of their own, not views of one
+
+
+def test_kernel_threads_are_no_more_than_the_runs(params: SharkParameters, monkeypatch: pytest.MonkeyPatch) -> None:
+    # A thread with no run only waits at each call's end (spinning, under OpenMP); the caller's count comes back.
+    teams: list[int] = []
+    advance = batch._advance
+
+    def counted(*args: object) -> None:
+        teams.append(numba.get_num_threads())
+        advance(*args)
+
+    monkeypatch.setattr(batch, '_advance', counted)
+    before = numba.get_num_threads()
+    simulate(params, [Case('a', 1.0)], duration=0.2)
+    simulate_legs(params, [Leg(0.1, enable=False), Leg(0.2, 1.0, weight_position=0.01)], 1.0)
+    alone = set(teams)
+    teams.clear()
+    two = simulate(params, [Case('a', 1.0), Case('b', 0.5)], duration=0.2)
+    assert alone == {1}
+    assert set(teams) == {min(2, before)}
+    assert numba.get_num_threads() == before
+    np.testing.assert_array_equal(two.x[1], simulate(params, [Case('b', 0.5)], duration=0.2).x[0])
 
 
 def test_longer_links_swim_faster(params: SharkParameters) -> None:

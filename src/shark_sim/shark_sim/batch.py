@@ -12,7 +12,8 @@ once per servo frame into setpoints, which the simulator's servo model follows.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from enum import Enum
 
@@ -148,6 +149,27 @@ def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, pr
             samples[i, sample] = x
 
 
+@contextmanager
+def _threads(count: int) -> Iterator[None]:
+    """Within the block, the parallel kernels called from this thread run on ``count`` numba threads."""
+    previous = numba.get_num_threads()
+    numba.set_num_threads(count)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(previous)
+
+
+def _threads_for(runs: int) -> int:
+    """Numba threads for ``runs`` runs: no more than there are runs.
+
+    A thread with no run still meets the others at the end of every compiled call, and OpenMP's
+    threads spin while they wait there: a single case stepped ten steps a call (simulate_legs, for
+    the mission's summary) took 7.9 ms of CPU a call on two threads, 23 us on one (a loaded machine).
+    """
+    return max(1, min(numba.get_num_threads(), runs))
+
+
 # Progress is reported this many times over a run at most; each report ends one
 # compiled call, so fewer chunks mean fewer thread start-ups and barriers.
 _PROGRESS_CHUNKS = 100
@@ -195,7 +217,7 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
     # prange gives each thread one contiguous block of the runs; dealt out in turn, every block gets the
     # same mix of cheap and costly cases (the reproduction lists its cheaper surge-sway-yaw cases first:
     # in order, its two halves took 0.27 and 0.35 CPU s for 4 sim s on one thread, dealt out 0.34 and 0.33).
-    threads = numba.get_num_threads()
+    threads = _threads_for(len(distinct))
     order = [k for first in range(threads) for k in range(first, len(distinct), threads)]
     slot = {k: j for j, k in enumerate(order)}
     everything = list(distinct)
@@ -218,13 +240,14 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
     samples = np.empty((n, n_samples + 1, dyn.N_STATE))
     samples[:, 0] = states
     chunk = max(1, -(-n_samples // _PROGRESS_CHUNKS))
-    for first in range(1, n_samples + 1, chunk):
-        last = min(first + chunk, n_samples + 1)
-        _advance(states, gait_states, servos, prm, commands, law, fins, x_w, mask, servo_limits, frame,
-                 (first - 1) * steps_per_sample, dt, steps_per_sample, samples, first, last)
-        if progress is not None:
-            for k in range(first, last):
-                progress(k / n_samples)
+    with _threads(threads):
+        for first in range(1, n_samples + 1, chunk):
+            last = min(first + chunk, n_samples + 1)
+            _advance(states, gait_states, servos, prm, commands, law, fins, x_w, mask, servo_limits, frame,
+                     (first - 1) * steps_per_sample, dt, steps_per_sample, samples, first, last)
+            if progress is not None:
+                for k in range(first, last):
+                    progress(k / n_samples)
     t = np.arange(n_samples + 1, dtype=np.float64) * sample_period
     in_order = rows == list(range(len(cases)))
     return Trajectories(t=t, x=samples if in_order else samples[rows], cases=tuple(cases))
@@ -296,8 +319,9 @@ def simulate_legs(params: SharkParameters, legs: Sequence[Leg], initial_depth: f
             x_w = np.array([device.position_m(config)])
             # While the weight rests, the rest of the leg is one call; while it moves, one weight period.
             span = 1 if device.moving() or pending is not None else end - sample
-            _advance(states, gait_states, servos, prm, commands, law, fins, x_w, mask, servo_limits, frame,
-                     sample * steps_per_sample, dt, steps_per_sample, samples, sample + 1, sample + 1 + span)
+            with _threads(1):  # one case: a second thread would only wait (_threads_for)
+                _advance(states, gait_states, servos, prm, commands, law, fins, x_w, mask, servo_limits, frame,
+                         sample * steps_per_sample, dt, steps_per_sample, samples, sample + 1, sample + 1 + span)
             for _ in range(span):
                 device = stepper.update(device, config, weight_period)
             sample += span
@@ -470,17 +494,19 @@ def simulate_driven(prms: FloatArray, limits: FloatArray, drives: Sequence[Drive
     samples = np.full((n, n_samples, dyn.N_STATE), np.nan)
     accelerations = np.full((n, n_samples, 6), np.nan)
     forces = np.full((n, n_samples, 3), np.nan)
-    _advance_driven(states, servos, np.ascontiguousarray(prms), np.ascontiguousarray(limits),
-                    np.stack([d.dofs.mask for d in drives]), np.array([d.initial_weight for d in drives]),
-                    _padded([d.tail_steps for d in drives], 0, np.int64),
-                    _padded([d.tail_setpoints for d in drives], 6, np.float64),
-                    np.array([len(d.tail_steps) for d in drives], dtype=np.int64),
-                    _padded([d.fin_steps for d in drives], 0, np.int64),
-                    _padded([d.fin_setpoints for d in drives], 4, np.float64),
-                    np.array([len(d.fin_steps) for d in drives], dtype=np.int64),
-                    _padded([d.weight_steps for d in drives], 0, np.int64),
-                    _padded([d.weights for d in drives], 0, np.float64),
-                    np.array([len(d.weight_steps) for d in drives], dtype=np.int64),
-                    np.asarray(point, dtype=np.float64), dt, steps, steps_per_sample, samples, accelerations, forces)
+    with _threads(_threads_for(n)):
+        _advance_driven(states, servos, np.ascontiguousarray(prms), np.ascontiguousarray(limits),
+                        np.stack([d.dofs.mask for d in drives]), np.array([d.initial_weight for d in drives]),
+                        _padded([d.tail_steps for d in drives], 0, np.int64),
+                        _padded([d.tail_setpoints for d in drives], 6, np.float64),
+                        np.array([len(d.tail_steps) for d in drives], dtype=np.int64),
+                        _padded([d.fin_steps for d in drives], 0, np.int64),
+                        _padded([d.fin_setpoints for d in drives], 4, np.float64),
+                        np.array([len(d.fin_steps) for d in drives], dtype=np.int64),
+                        _padded([d.weight_steps for d in drives], 0, np.int64),
+                        _padded([d.weights for d in drives], 0, np.float64),
+                        np.array([len(d.weight_steps) for d in drives], dtype=np.int64),
+                        np.asarray(point, dtype=np.float64), dt, steps, steps_per_sample, samples, accelerations,
+                        forces)
     t = np.arange(n_samples, dtype=np.float64) * sample_period
     return DrivenRuns(t=t, x=samples, nu_dot=accelerations, specific_force=forces)
