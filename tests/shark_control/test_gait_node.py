@@ -38,7 +38,7 @@ def test_set_parameters_refuse_with_a_reason_and_act(ros_init: Callable[..., Non
         setpoints: list[Any] = []
         node._tail_pub.publish = setpoints.append
         for _ in range(60):  # 0.6 s of ticks: the beat integrates the time that passes
-            node._tick()
+            node._tick(node._now_ns())
             time.sleep(0.01)
         assert max(abs(p) for msg in setpoints for p in msg.position) > math.radians(20), 'the tail beats'
         (frozen,) = node.set_parameters([Parameter('robot_parameters', value='other.yaml')])
@@ -55,11 +55,11 @@ def test_phase_follows_the_time_that_passed(ros_init: Callable[..., None]) -> No
     node = make(ros_init, '-p', 'frequency:=1.0', '-p', 'enable:=true')
     try:
         node._tail_pub.publish = lambda msg: None
-        node._tick()
+        node._tick(node._now_ns())
         start = node._state[gait.S_PHASE]
         before = time.monotonic_ns()
         time.sleep(0.15)
-        node._tick()
+        node._tick(node._now_ns())
         elapsed = (time.monotonic_ns() - before) * 1e-9
         advanced = (node._state[gait.S_PHASE] - start) % (2 * math.pi)
         assert advanced == pytest.approx(2 * math.pi * elapsed, abs=2 * math.pi * 0.01)
@@ -77,15 +77,42 @@ def test_a_command_acts_from_the_tick_at_its_stamp_and_one_stamped_0_at_once(
         later = message('shark_interfaces/msg/GaitCommand')(frequency=1.0, enable=True)
         later.header.stamp.sec = node.get_clock().now().seconds_nanoseconds()[0] + 3600
         node._on_command(later)
-        node._tick()
+        node._tick(node._now_ns())
         assert node._command[2] == 0.0, 'stamped an hour ahead: not yet'
         now = message('shark_interfaces/msg/GaitCommand')(frequency=0.5, enable=True)
         node._on_command(now)
-        node._tick()
+        node._tick(node._now_ns())
         assert list(node._command) == [0.5, 0.0, 1.0], 'stamped 0: at the next tick'
         bad = message('shark_interfaces/msg/GaitCommand')(frequency=1.5, enable=True)
         bad.header.stamp.sec = later.header.stamp.sec
         node._on_command(bad)
         assert node.rejected == 1, 'a bad command is refused on arrival, whatever its stamp'
+    finally:
+        node.destroy_node()
+
+
+def test_with_an_autopilot_a_frame_waits_for_its_tick_and_takes_its_command(ros_init: Callable[..., None]) -> None:
+    # The autopilot's command for its tick at 50 ms (stamped 1 ns on) may come after the /clock of the frame
+    # at 60 ms: the frame waits for the tick's autopilot/pose, which the autopilot sends after its commands.
+    from shark_backend import Time, message
+
+    node = make(ros_init, '-p', 'lockstep_autopilot_rate:=20.0')
+    try:
+        sent: list[Any] = []
+        node._tail_pub.publish = sent.append
+        node._fin_pub.publish = lambda msg: None
+        ms = 1_000_000
+        node._frames.fire('tail', 60 * ms)
+        assert sent == [], 'held for the tick at 50 ms'
+        command = message('shark_interfaces/msg/GaitCommand')(frequency=1.0, enable=True)
+        command.header.stamp = Time(nanoseconds=50 * ms + 1).to_msg()
+        node._on_command(command)
+        pose = message('geometry_msgs/msg/PoseStamped')()
+        pose.header.stamp = Time(nanoseconds=50 * ms).to_msg()
+        node._on_autopilot_pose(pose)
+        assert [Time.from_msg(msg.header.stamp).nanoseconds for msg in sent] == [60 * ms]
+        assert list(node._command) == [1.0, 0.0, 1.0], "the tick's command is in force at the frame"
+        (frozen,) = node.set_parameters([Parameter('lockstep_autopilot_rate', value=10.0)])
+        assert not frozen.successful
     finally:
         node.destroy_node()

@@ -144,8 +144,13 @@ def test_survey_starts_the_autopilot_arms_the_command_timeout_and_locksteps_on_t
                                                'survey_node']
     assert started(actions) == ['sim_node', 'gait_node', 'barycenter_node']
     for flag, timeout, rate in (('true', '2.0', str(UPDATE_RATE)), ('false', '0.0', '0.0')):
-        chosen = node_parameters(actions, 'sim_node', survey=flag)
+        chosen = node_parameters(actions, 'sim_node', survey=flag, free_run='true')
         assert (chosen['command_timeout'], chosen['lockstep_autopilot_rate']) == (timeout, rate)
+        # The controllers' frames wait for the autopilot's ticks at the same rate, free-running only.
+        for controller in ('gait_node', 'barycenter_node'):
+            assert node_parameters(actions, controller, survey=flag, free_run='true')[
+                'lockstep_autopilot_rate'] == rate
+            assert node_parameters(actions, controller, survey=flag)['lockstep_autopilot_rate'] == '0.0'
     # The autopilot runs on its defaults, so the simulator's lockstep must hold at its default rate.
     autopilot = node_parameters(actions, 'autopilot_node', survey='true', free_run='true')
     assert 'update_rate' not in autopilot

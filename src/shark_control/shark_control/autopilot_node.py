@@ -24,9 +24,10 @@ same instant that may have run before the command arrived; the tick's
 ``autopilot/pose`` goes out last, stamped with the tick, and tells a lockstepped
 simulator (``lockstep_autopilot_rate``) that the tick is done. With ``lockstep`` a
 tick also waits for the sensor samples sent by its time, so it never runs on a
-partial set. That still leaves the command and the next frame's /clock racing at
-gait_node (different writers), so a closed-loop free run is not yet the same run
-bit for bit.
+partial set. The command and the next frame's /clock still come from different
+writers, so a lockstepped gait_node and barycenter_node hold each frame until the
+``autopilot/pose`` of the last tick before it (``shark_control.commands.AutopilotTicks``);
+it is transient local, so a controller matched late still learns of the first tick.
 
 Waypoints need a position, and the robot has no position or velocity sensor: the
 node dead-reckons from the speed the gait law gives at the commanded frequency (the
@@ -71,7 +72,7 @@ from shark_control.autopilot import (
     euler_from_quaternion,
     magnetic_heading,
 )
-from shark_control.commands import COMMAND_QOS, CommandQueue
+from shark_control.commands import AUTOPILOT_POSE_QOS, COMMAND_QOS, CommandQueue
 from shark_description.parameters import ROBOT_PARAMETERS_DESCRIPTION, load_parameter_string
 
 AutopilotSetpoint = message('shark_interfaces/msg/AutopilotSetpoint')
@@ -197,7 +198,7 @@ class AutopilotNode(PublishCounts, Node):
 
         self._gait_pub = self.create_counted_publisher(GaitCommand, 'gait/command', COMMAND_QOS)
         self._weight_pub = self.create_counted_publisher(BarycenterCommand, 'barycenter/command', COMMAND_QOS)
-        self._pose_pub = self.create_counted_publisher(PoseStamped, 'autopilot/pose', 10)
+        self._pose_pub = self.create_counted_publisher(PoseStamped, 'autopilot/pose', AUTOPILOT_POSE_QOS)
         sensors = qos_profile_sensor_data
         self.create_subscription(PoseWithCovarianceStamped, 'depth/pose', self._on_depth, sensors)
         self.create_subscription(Range, 'altimeter/range', self._on_range, sensors)

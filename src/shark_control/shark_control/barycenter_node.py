@@ -6,6 +6,8 @@ BarycenterCommand) and publishes ``barycenter/state`` at the device's update rat
 finite, or sent while homing is rejected with a log line naming the limit; the
 last valid target stays. A valid target takes effect at the first tick at or after
 its header stamp (at once when stamped 0), as ``shark_control.commands`` explains.
+With ``lockstep_autopilot_rate`` each tick also waits for ``autopilot/pose`` of the
+autopilot's last tick before it, as gait_node's frames do.
 """
 
 from __future__ import annotations
@@ -19,16 +21,18 @@ from shark_backend import (
     Node,
     ParameterDescriptor,
     SetParametersResult,
+    Time,
     message,
     run_node,
 )
 from shark_backend.counting import PublishCounts
 from shark_control import stepper
-from shark_control.commands import COMMAND_QOS, CommandQueue
+from shark_control.commands import AUTOPILOT_POSE_QOS, COMMAND_QOS, AutopilotTicks, CommandQueue, HeldFrames
 from shark_description.parameters import ROBOT_PARAMETERS_DESCRIPTION, load_parameter_string
 
 BarycenterCommand = message('shark_interfaces/msg/BarycenterCommand')
 BarycenterState = message('shark_interfaces/msg/BarycenterState')
+PoseStamped = message('geometry_msgs/msg/PoseStamped')
 
 
 class BarycenterNode(PublishCounts, Node):
@@ -42,6 +46,10 @@ class BarycenterNode(PublishCounts, Node):
         self.declare_parameter('initial_position', 0.0, ParameterDescriptor(
             description='where the weight sits at power-up (unknown to the device), m',
             floating_point_range=[FloatingPointRange(from_value=-bary.travel, to_value=bary.travel, step=0.0)]))
+        self.declare_parameter('lockstep_autopilot_rate', 0.0, ParameterDescriptor(
+            description='lockstep with an autopilot: its update_rate, Hz; each tick waits for autopilot/pose of '
+                        'the autopilot\'s last tick before it (0: no autopilot); read at start-up',
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=200.0, step=0.0)]))
         self.add_on_set_parameters_callback(self._on_parameters)
         self._config = stepper.StepperConfig.from_parameters(bary)
         self._state = stepper.power_up(self._config, float(self.get_parameter('initial_position').value))
@@ -50,12 +58,18 @@ class BarycenterNode(PublishCounts, Node):
         self._dt = 1.0 / bary.update_rate  # the device's control loop: the robot's rate, not the node's
         self._pub = self.create_counted_publisher(BarycenterState, 'barycenter/state', 10)
         self.create_subscription(BarycenterCommand, 'barycenter/command', self._on_command, COMMAND_QOS)
-        self.create_timer(self._dt, self._tick)
+        autopilot_rate = float(self.get_parameter('lockstep_autopilot_rate').value)
+        self._frames = HeldFrames({'device': self._tick},
+                                  AutopilotTicks(autopilot_rate) if autopilot_rate > 0.0 else None)
+        if autopilot_rate > 0.0:
+            self.create_subscription(PoseStamped, 'autopilot/pose', self._on_autopilot_pose, AUTOPILOT_POSE_QOS)
+        self.create_timer(self._dt, lambda: self._frames.fire('device', self.get_clock().now().nanoseconds))
         self.get_logger().info('homing the movable weight')
 
     def _on_parameters(self, params: list[Any]) -> Any:
         for param in params:
-            if param.name in ('robot_parameters', 'initial_position') and hasattr(self, '_state'):
+            if param.name in ('robot_parameters', 'initial_position', 'lockstep_autopilot_rate') and hasattr(
+                    self, '_state'):
                 return SetParametersResult(successful=False, reason=f'{param.name}: read at start-up only')
         return SetParametersResult(successful=True)
 
@@ -67,9 +81,11 @@ class BarycenterNode(PublishCounts, Node):
             return
         self._queued.put(msg.header.stamp, target)
 
-    def _tick(self) -> None:
-        now = self.get_clock().now()
-        for target in self._queued.due(now.nanoseconds):
+    def _on_autopilot_pose(self, msg: Any) -> None:
+        self._frames.tick_done(Time.from_msg(msg.header.stamp).nanoseconds)
+
+    def _tick(self, now_ns: int) -> None:
+        for target in self._queued.due(now_ns):
             if self._state.mode is stepper.StepperMode.HOMING:
                 self._after_homing = target
             else:
@@ -81,7 +97,7 @@ class BarycenterNode(PublishCounts, Node):
             if self._after_homing is not None:
                 self._state = stepper.with_target(self._state, self._config, self._after_homing)
         msg = BarycenterState()
-        msg.header.stamp = now.to_msg()
+        msg.header.stamp = Time(nanoseconds=now_ns).to_msg()
         msg.position = self._state.position_m(self._config)
         msg.target = self._state.target / self._config.steps_per_meter
         msg.velocity = self._state.velocity / self._config.steps_per_meter

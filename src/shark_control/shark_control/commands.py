@@ -1,4 +1,5 @@
-"""The command topics' QoS (``gait/command``, ``barycenter/command``), one profile for both ends.
+"""When commands act: the command topics' QoS (``gait/command``, ``barycenter/command``), one
+profile for both ends, the queue holding a command until its stamp, and the hold on the autopilot's ticks.
 
 Commands are state, not a stream: the one in force is the last one sent. Both
 ends are reliable and transient local, so a node that starts (or restarts) after
@@ -19,18 +20,28 @@ a sample: the mission sends each phase's commands ahead of the phase, stamped wi
 its start, and the controllers' ticks fall on the sim-time grid (rcl's timer
 schedule), so the same commands act at the same tick in every run. Applying on
 arrival instead would race the free-running simulator: which tick a command reached
-would depend on the machine's load.
+would depend on the machine's load. A command sent in closed loop (the autopilot's, a
+nanosecond after its tick) cannot be sent ahead, so there the controllers hold each
+frame until the autopilot has marked its ticks before it done (:class:`AutopilotTicks`,
+:class:`HeldFrames`).
 """
 
 from __future__ import annotations
 
 import bisect
+import math
+from collections.abc import Callable
 from typing import Any
 
 from shark_backend import DurabilityPolicy, QoSProfile, ReliabilityPolicy, Time
 
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# autopilot/pose closes each autopilot tick (AutopilotTicks). Transient local, so a controller whose
+# subscription matched the autopilot after its first tick still learns that tick was done; a volatile
+# subscriber (the simulator, ros2 topic echo) matches it too.
+AUTOPILOT_POSE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class CommandQueue:
@@ -52,3 +63,78 @@ class CommandQueue:
         ready = [command for _, _, command in self._waiting[:count]]
         del self._waiting[:count]
         return ready
+
+
+class AutopilotTicks:
+    """Lockstep with an autopilot: which of its ticks a controller's frame waits for.
+
+    In a lockstepped free run the autopilot's command for its tick at t_a (stamped a
+    nanosecond later) and the simulator's /clock for the controller's next frame come
+    from different writers, and nothing orders the two at the controller: the same run
+    applied the command at one frame or the next (a survey diverged at 53 s that way).
+    The autopilot sends its tick's commands and then ``autopilot/pose`` stamped with the
+    tick; a frame at t runs once the pose of the autopilot's last tick before t has come,
+    so every command stamped before t is in. The autopilot ticks every ``1/rate`` s of
+    sim time from its start at 0, the first tick one period on (rcl's timers).
+
+    Args:
+        rate: The autopilot's update rate, Hz.
+
+    """
+
+    def __init__(self, rate: float) -> None:
+        if not (rate > 0.0 and math.isfinite(rate)):
+            msg = f'lockstep_autopilot_rate: must be a positive rate, got {rate!r} Hz'
+            raise ValueError(msg)
+        self._period_ns = round(1e9 / rate)
+        self._done_ns = -1  # stamp of the latest tick seen done, ns
+
+    def done(self, stamp_ns: int) -> None:
+        """The autopilot's tick stamped ``stamp_ns`` (ns) has sent everything it sends."""
+        self._done_ns = max(self._done_ns, stamp_ns)
+
+    def ready(self, frame_ns: int) -> bool:
+        """Whether the frame at ``frame_ns`` (ns) has every autopilot tick before it done."""
+        last = (frame_ns - 1) // self._period_ns * self._period_ns
+        return last < self._period_ns or self._done_ns >= last
+
+
+class HeldFrames:
+    """A controller's frames, each run at once or held until the autopilot's ticks before it are done.
+
+    ``frames`` maps each of the node's timers to the frame it runs (called with the
+    frame's time, ns). Without ``ticks`` every frame runs when its timer fires. A held
+    frame whose timer fires again runs late, before the new one: the simulator went on
+    without it (its lockstep timed out, the autopilot gone), and a frame late is better
+    than a frame lost.
+    """
+
+    def __init__(self, frames: dict[str, Callable[[int], None]], ticks: AutopilotTicks | None = None) -> None:
+        self._frames = dict(frames)
+        self._ticks = ticks
+        self._held: dict[str, int] = {}
+
+    @property
+    def held(self) -> dict[str, int]:
+        """The frames waiting, by timer, with their times (ns)."""
+        return dict(self._held)
+
+    def fire(self, timer: str, now_ns: int) -> None:
+        """``timer`` fired at ``now_ns`` (ns): run its frame, or hold it for the autopilot."""
+        late = self._held.pop(timer, None)
+        if late is not None:
+            self._frames[timer](late)
+        if self._ticks is not None and not self._ticks.ready(now_ns):
+            self._held[timer] = now_ns
+            return
+        self._frames[timer](now_ns)
+
+    def tick_done(self, stamp_ns: int) -> None:
+        """The autopilot's tick stamped ``stamp_ns`` (ns) is done: run the frames it held, in time order."""
+        if self._ticks is None:
+            return
+        self._ticks.done(stamp_ns)
+        for timer, at in sorted(self._held.items(), key=lambda item: item[1]):
+            if self._ticks.ready(at):
+                del self._held[timer]
+                self._frames[timer](at)

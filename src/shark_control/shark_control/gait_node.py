@@ -8,7 +8,10 @@ fin angle, or anything not finite) is rejected on arrival with a log line naming
 the field and the limit, and the last valid command stays in force. A valid one
 takes effect at the first tick at or after its header stamp (at once when stamped
 0), so on sim time a command acts at the same tick however late it was seen
-(``shark_control.commands``).
+(``shark_control.commands``). With ``lockstep_autopilot_rate`` (a lockstepped free run
+with the autopilot) each frame also waits for ``autopilot/pose`` of the autopilot's last
+tick before it, so the autopilot's commands act at the same frame in every run
+(``commands.AutopilotTicks``).
 """
 
 from __future__ import annotations
@@ -24,17 +27,19 @@ from shark_backend import (
     Node,
     ParameterDescriptor,
     SetParametersResult,
+    Time,
     message,
     run_node,
 )
 from shark_backend.counting import PublishCounts
 from shark_control import gait
-from shark_control.commands import COMMAND_QOS, CommandQueue
+from shark_control.commands import AUTOPILOT_POSE_QOS, COMMAND_QOS, AutopilotTicks, CommandQueue, HeldFrames
 from shark_description.joints import FIN_JOINTS, TAIL_JOINTS
 from shark_description.parameters import ROBOT_PARAMETERS_DESCRIPTION, load_parameter_string
 
 GaitCommand = message('shark_interfaces/msg/GaitCommand')
 JointState = message('sensor_msgs/msg/JointState')
+PoseStamped = message('geometry_msgs/msg/PoseStamped')
 
 
 def command_error(frequency: float, offset: float, fin_angle: float, max_frequency: float, max_offset: float,
@@ -72,6 +77,9 @@ class GaitNode(PublishCounts, Node):
         self.declare_parameter('pectoral_fin_angle', 0.0,
                                bounded(-self._max_fin, self._max_fin, 'fin angle, rad (+ dives)'))
         self.declare_parameter('enable', False, ParameterDescriptor(description='run the gait'))
+        self.declare_parameter('lockstep_autopilot_rate', 0.0, bounded(
+            0.0, 200.0, 'lockstep with an autopilot: its update_rate, Hz; each frame waits for autopilot/pose '
+            'of the autopilot\'s last tick before it (0: no autopilot); read at start-up'))
         self.add_on_set_parameters_callback(self._on_parameters)
 
         self._law = gait.law_vector(limits, self._robot.joint_servo)
@@ -91,8 +99,13 @@ class GaitNode(PublishCounts, Node):
         self._tail_pub = self.create_counted_publisher(JointState, 'tail/setpoint', 10)
         self._fin_pub = self.create_counted_publisher(JointState, 'fins/setpoint', 10)
         self.create_subscription(GaitCommand, 'gait/command', self._on_command, COMMAND_QOS)
-        self.create_timer(self._dt, self._tick)
-        self.create_timer(1.0 / self._robot.fin_servo.update_rate, self._fin_tick)
+        autopilot_rate = float(self.get_parameter('lockstep_autopilot_rate').value)
+        self._frames = HeldFrames({'tail': self._tick, 'fins': self._fin_tick},
+                                  AutopilotTicks(autopilot_rate) if autopilot_rate > 0.0 else None)
+        if autopilot_rate > 0.0:
+            self.create_subscription(PoseStamped, 'autopilot/pose', self._on_autopilot_pose, AUTOPILOT_POSE_QOS)
+        self.create_timer(self._dt, lambda: self._frames.fire('tail', self._now_ns()))
+        self.create_timer(1.0 / self._robot.fin_servo.update_rate, lambda: self._frames.fire('fins', self._now_ns()))
         self.rejected = 0
         self._last_tick: int | None = None
 
@@ -103,8 +116,8 @@ class GaitNode(PublishCounts, Node):
         frequency, offset, enable = self._command
         fin = self._fin
         for param in params:
-            if param.name == 'robot_parameters':
-                return SetParametersResult(successful=False, reason='robot_parameters: read at start-up only')
+            if param.name in ('robot_parameters', 'lockstep_autopilot_rate'):
+                return SetParametersResult(successful=False, reason=f'{param.name}: read at start-up only')
             if param.name == 'frequency':
                 frequency = float(param.value)
             elif param.name == 'offset':
@@ -132,19 +145,24 @@ class GaitNode(PublishCounts, Node):
         self._queued_gait.put(msg.header.stamp, np.array([msg.frequency, msg.offset, 1.0 if msg.enable else 0.0]))
         self._queued_fin.put(msg.header.stamp, float(msg.pectoral_fin_angle))
 
-    def _tick(self) -> None:
-        now = self.get_clock().now()
-        due = self._queued_gait.due(now.nanoseconds)
+    def _now_ns(self) -> int:
+        return int(self.get_clock().now().nanoseconds)
+
+    def _on_autopilot_pose(self, msg: Any) -> None:
+        self._frames.tick_done(Time.from_msg(msg.header.stamp).nanoseconds)
+
+    def _tick(self, now_ns: int) -> None:
+        due = self._queued_gait.due(now_ns)
         if due:
             self._command = due[-1]  # of those due, the last stamped is in force
         # Integrate the phase over the time that really passed: a timer that fell behind (a loaded
         # machine, a free-running sim) skips ticks, and a fixed dt would then slow and skew the beat.
-        dt = self._dt if self._last_tick is None else (now.nanoseconds - self._last_tick) * 1e-9
-        self._last_tick = now.nanoseconds
+        dt = self._dt if self._last_tick is None else (now_ns - self._last_tick) * 1e-9
+        self._last_tick = now_ns
         if dt <= 0.0:
             return
         self._state, kin = gait.gait_update(self._state, self._command, self._law, dt)
-        stamp = now.to_msg()
+        stamp = Time(nanoseconds=now_ns).to_msg()
         tail = JointState()
         tail.header.stamp = stamp
         tail.name = list(TAIL_JOINTS)
@@ -152,13 +170,12 @@ class GaitNode(PublishCounts, Node):
         tail.velocity = [float(v) for v in kin[3:6]]
         self._tail_pub.publish(tail)
 
-    def _fin_tick(self) -> None:
-        now = self.get_clock().now()
-        due = self._queued_fin.due(now.nanoseconds)
+    def _fin_tick(self, now_ns: int) -> None:
+        due = self._queued_fin.due(now_ns)
         if due:
             self._fin = due[-1]
         fins = JointState()
-        fins.header.stamp = now.to_msg()
+        fins.header.stamp = Time(nanoseconds=now_ns).to_msg()
         fins.name = list(FIN_JOINTS)
         fins.position = [self._fin, self._fin]
         fins.velocity = [0.0, 0.0]

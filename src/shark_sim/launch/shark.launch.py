@@ -9,7 +9,8 @@ publish /clock; the other nodes, and the recorder, then use sim time. mission ru
 the default mission and shuts the launch down when it ends; excite runs the
 excitation mission for shark-identify instead (with mission:=true). survey runs the
 autopilot and the lawnmower survey (with the firmware's 2 s command timeout armed, and
-when free-running the simulator in lockstep with the autopilot's ticks too) and shuts
+when free-running the simulator and the controllers in lockstep with the autopilot's
+ticks too) and shuts
 the launch down when the survey has printed its figures. robot_parameters is the nodes' robot
 parameter files, ':'-separated: a base, then overlays merged over it (empty: the
 packaged set).
@@ -43,6 +44,10 @@ def generate_launch_description() -> LaunchDescription:
     survey = LaunchConfiguration('survey')
     survey_node = Node(package='shark_sim', executable='survey_node', namespace=namespace,
                        parameters=[sim_time], output='screen', condition=IfCondition(survey))
+    # Free-running with the autopilot (on its defaults, no parameter file: its rate), the simulator holds
+    # at each of its ticks and the controllers' frames wait for the ticks before them.
+    autopilot_lockstep = {'lockstep_autopilot_rate': PythonExpression(
+        [f"{UPDATE_RATE} if '", survey, "' == 'true' and '", free_run, "' == 'true' else 0.0"])}
     return LaunchDescription([
         DeclareLaunchArgument('free_run', default_value='false', description='simulate as fast as possible'),
         DeclareLaunchArgument('mission', default_value='false', description='run the default mission'),
@@ -57,14 +62,12 @@ def generate_launch_description() -> LaunchDescription:
              parameters=[params, robot, {'real_time': PythonExpression(["'", free_run, "' != 'true'"]),
                                          'lockstep': PythonExpression(["'", free_run, "' == 'true'"]),
                                          'command_timeout': PythonExpression(
-                                             ["2.0 if '", survey, "' == 'true' else 0.0"]),
-                                         # The autopilot runs on its defaults (no parameter file): its rate.
-                                         'lockstep_autopilot_rate': PythonExpression(
-                                             [f"{UPDATE_RATE} if '", survey, "' == 'true' else 0.0"])}]),
+                                             ["2.0 if '", survey, "' == 'true' else 0.0"])},
+                         autopilot_lockstep]),
         Node(package='shark_control', executable='gait_node', namespace=namespace, output='screen',
-             parameters=[params, sim_time, robot]),
+             parameters=[params, sim_time, robot, autopilot_lockstep]),
         Node(package='shark_control', executable='barycenter_node', namespace=namespace, output='screen',
-             parameters=[params, sim_time, robot]),
+             parameters=[params, sim_time, robot, autopilot_lockstep]),
         mission,
         Node(package='shark_control', executable='autopilot_node', namespace=namespace, output='screen',
              parameters=[sim_time, robot, {'lockstep': PythonExpression(["'", free_run, "' == 'true'"])}],

@@ -115,9 +115,10 @@ class Graph:
         # others last to first (a run must not depend on the order).
         ordered = sorted(reversed(nodes) if reverse else nodes, key=lambda n: n.name != RECORDER)
         if free_run and any(node.name == AUTOPILOT.name for node in nodes):
-            # Lockstep with the autopilot too: the simulator holds at each of its ticks, and each tick waits
-            # for the sensor samples sent by its time.
-            lockstep = {'sim_node': ('-p', f'lockstep_autopilot_rate:={autopilot_rate(params_file)}'),
+            # Lockstep with the autopilot too: the simulator holds at each of its ticks, each tick waits for
+            # the sensor samples sent by its time, and the controllers' frames for the ticks before them.
+            rate = ('-p', f'lockstep_autopilot_rate:={autopilot_rate(params_file)}')
+            lockstep = {'sim_node': rate, 'gait_node': rate, 'barycenter_node': rate,
                         AUTOPILOT.name: ('-p', 'lockstep:=true')}
             ordered = [replace(n, extra=(*n.extra, *lockstep.get(n.name, ()))) for n in ordered]
         for node in ordered:
