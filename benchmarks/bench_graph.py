@@ -8,7 +8,10 @@
 2. Latency of a tail setpoint from its publish (stamp = send time) to its receipt
    in a paced sim_node (its ~/setpoint_age diagnostic): median and p99.
 3. Raw cyclonedds ping-pong between two processes on the same loopback, same
-   run: half the round trip, median and p99, the floor the backend adds to.
+   run: half the round trip, median and p99, the floor the backend adds to (issue 9's
+   baseline). Both ends poll ``take`` in a loop; a second ping-pong whose ends block in
+   a wait set until the sample is there, as a node's spin does, is the floor for a
+   receiver that does not burn a core waiting.
 4. The simulation core in the same run (``Simulation.advance`` with its outputs built
    but not sent): sim_node's cost before the transport.
 5. The bare model in the same run: the simulator's own compiled step
@@ -28,6 +31,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.types import int64, sequence, uint8
@@ -120,25 +124,46 @@ def setpoint_latency(node: Node, count: int = 2000) -> np.ndarray:
     return np.array(ages)
 
 
-def echo_child() -> None:
+class _Taker:
+    """Takes the samples a reader holds: polling in a loop, or blocking in a wait set until there are some."""
+
+    def __init__(self, participant: DomainParticipant, reader: DataReader, blocking: bool, most: int) -> None:
+        self._reader = reader
+        self._most = most
+        self._waitset: WaitSet | None = None
+        if blocking:
+            self._waitset = WaitSet(participant)
+            self._waitset.attach(ReadCondition(reader, SampleState.Any | ViewState.Any | InstanceState.Any))
+
+    def take(self) -> list[Ping]:
+        if self._waitset is not None:
+            self._waitset.wait(duration(seconds=1))
+        return list(self._reader.take(N=self._most))
+
+
+def echo_child(blocking: bool) -> None:
     participant = DomainParticipant(DOMAIN)
     reader = DataReader(participant, Topic(participant, 'bench_ping', Ping), RELIABLE)
     writer = DataWriter(participant, Topic(participant, 'bench_pong', Ping), RELIABLE)
+    taker = _Taker(participant, reader, blocking, 10)
     end = time.monotonic() + 120.0
     while time.monotonic() < end:
-        for sample in reader.take(N=10):
+        for sample in taker.take():
             if sample.seq < 0:
                 return
             writer.write(sample)
-        time.sleep(0.0)
+        if not blocking:
+            time.sleep(0.0)
 
 
-def raw_ping_pong(count: int = 2000) -> np.ndarray:
-    """Half round-trip times (s) of raw cyclonedds between two processes."""
-    child = subprocess.Popen([sys.executable, __file__, '--echo'], env={**os.environ, 'ROS_DOMAIN_ID': str(DOMAIN)})
+def raw_ping_pong(count: int = 2000, blocking: bool = False) -> np.ndarray:
+    """Half round-trip times (s) of raw cyclonedds between two processes, both ends polling or blocking."""
+    child = subprocess.Popen([sys.executable, __file__, '--echo-blocking' if blocking else '--echo'],
+                             env={**os.environ, 'ROS_DOMAIN_ID': str(DOMAIN)})
     participant = DomainParticipant(DOMAIN)
     writer = DataWriter(participant, Topic(participant, 'bench_ping', Ping), RELIABLE)
     reader = DataReader(participant, Topic(participant, 'bench_pong', Ping), RELIABLE)
+    taker = _Taker(participant, reader, blocking, 1)
     payload = bytes(120)
     end = time.monotonic() + 30.0
     while not writer.get_matched_subscriptions() or not reader.get_matched_publications():
@@ -149,10 +174,8 @@ def raw_ping_pong(count: int = 2000) -> np.ndarray:
     for seq in range(count):
         start = time.perf_counter()
         writer.write(Ping(seq, payload))
-        while True:
-            got = reader.take(N=1)
-            if got and got[0].seq == seq:
-                break
+        while not any(got.seq == seq for got in taker.take()):
+            pass
         halves.append((time.perf_counter() - start) / 2)
     writer.write(Ping(-1, b''))
     child.wait(10)
@@ -187,8 +210,8 @@ def simulation_factor(seconds: float = 20.0) -> float:
 
 
 def main() -> int:
-    if sys.argv[1:] == ['--echo']:
-        echo_child()
+    if sys.argv[1:] in (['--echo'], ['--echo-blocking']):
+        echo_child(sys.argv[1] == '--echo-blocking')
         return 0
     ros.init(args=['bench'], domain_id=DOMAIN)
     node = Node('bench_graph')
@@ -199,6 +222,7 @@ def main() -> int:
         node.destroy_node()
         ros.try_shutdown()
     raw = raw_ping_pong()
+    blocked = raw_ping_pong(blocking=True)
     bare = bare_model_factor()
     core = simulation_factor()
     rows = [
@@ -211,11 +235,16 @@ def main() -> int:
         ('setpoint -> receipt, p99', f'{np.percentile(ages, 99) * 1e3:.3f} ms',
          f'raw ping-pong {np.percentile(raw, 99) * 1e3:.3f} ms',
          f'{np.percentile(ages, 99) / np.percentile(raw, 99):.2f}', '<= 3'),
+        ('setpoint -> receipt, median, vs a blocking floor', f'{np.median(ages) * 1e3:.3f} ms',
+         f'blocking ping-pong {np.median(blocked) * 1e3:.3f} ms', f'{np.median(ages) / np.median(blocked):.2f}', ''),
+        ('setpoint -> receipt, p99, vs a blocking floor', f'{np.percentile(ages, 99) * 1e3:.3f} ms',
+         f'blocking ping-pong {np.percentile(blocked, 99) * 1e3:.3f} ms',
+         f'{np.percentile(ages, 99) / np.percentile(blocked, 99):.2f}', ''),
     ]
     print(f'{"figure":48s} {"measured":>10s}  {"baseline, same run":28s} {"ratio":>6s}  goal')
     for figure, measured, baseline, ratio, goal in rows:
         print(f'{figure:48s} {measured:>10s}  {baseline:28s} {ratio:>6s}  {goal}')
-    print(f'({len(ages)} setpoint samples, {len(raw)} ping-pongs)')
+    print(f'({len(ages)} setpoint samples, {len(raw)} polling and {len(blocked)} blocking ping-pongs)')
     return 0
 
 
