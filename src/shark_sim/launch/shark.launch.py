@@ -10,8 +10,7 @@ the default mission and shuts the launch down when it ends; excite runs the
 excitation mission for shark-identify instead (with mission:=true). survey runs the
 autopilot and the lawnmower survey (with the firmware's 2 s command timeout armed, and
 when free-running the simulator and the controllers in lockstep with the autopilot's
-ticks too) and shuts
-the launch down when the survey has printed its figures. robot_parameters is the nodes' robot
+ticks too) and shuts the launch down when the survey has printed its figures. robot_parameters is the nodes' robot
 parameter files, ':'-separated: a base, then overlays merged over it (empty: the
 packaged set).
 """

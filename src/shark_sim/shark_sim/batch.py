@@ -165,7 +165,7 @@ def _threads_for(runs: int) -> int:
 
     A thread with no run still meets the others at the end of every compiled call, and OpenMP's
     threads spin while they wait there: a single case stepped ten steps a call (simulate_legs, for
-    the mission's summary) took 7.9 ms of CPU a call on two threads, 23 us on one (a loaded machine).
+    the mission's summary) took 7.9 ms of CPU a call on two threads, 26 us on one (a loaded machine).
     """
     return max(1, min(numba.get_num_threads(), runs))
 
@@ -307,24 +307,24 @@ def simulate_legs(params: SharkParameters, legs: Sequence[Leg], initial_depth: f
     device = stepper.power_up(config)
     pending: float | None = None
     sample = 0
-    for leg, count in zip(legs, samples_per_leg, strict=True):
-        commands = np.array([[leg.frequency, leg.offset, 1.0 if leg.enable else 0.0]])
-        fins = np.array([[leg.fin_angle, leg.fin_angle]])
-        pending = leg.weight_position
-        end = sample + count
-        while sample < end:
-            if pending is not None and device.mode is not stepper.StepperMode.HOMING:
-                device = stepper.with_target(device, config, pending)
-                pending = None
-            x_w = np.array([device.position_m(config)])
-            # While the weight rests, the rest of the leg is one call; while it moves, one weight period.
-            span = 1 if device.moving() or pending is not None else end - sample
-            with _threads(1):  # one case: a second thread would only wait (_threads_for)
+    with _threads(1):  # one case: a second thread would only wait (_threads_for)
+        for leg, count in zip(legs, samples_per_leg, strict=True):
+            commands = np.array([[leg.frequency, leg.offset, 1.0 if leg.enable else 0.0]])
+            fins = np.array([[leg.fin_angle, leg.fin_angle]])
+            pending = leg.weight_position
+            end = sample + count
+            while sample < end:
+                if pending is not None and device.mode is not stepper.StepperMode.HOMING:
+                    device = stepper.with_target(device, config, pending)
+                    pending = None
+                x_w = np.array([device.position_m(config)])
+                # While the weight rests, the rest of the leg is one call; while it moves, one weight period.
+                span = 1 if device.moving() or pending is not None else end - sample
                 _advance(states, gait_states, servos, prm, commands, law, fins, x_w, mask, servo_limits, frame,
                          sample * steps_per_sample, dt, steps_per_sample, samples, sample + 1, sample + 1 + span)
-            for _ in range(span):
-                device = stepper.update(device, config, weight_period)
-            sample += span
+                for _ in range(span):
+                    device = stepper.update(device, config, weight_period)
+                sample += span
     t = np.arange(n_samples + 1, dtype=np.float64) * weight_period
     return Trajectories(t=t, x=samples, cases=(Case('legs', 0.0, dofs=dofs, formulation=formulation),))
 
