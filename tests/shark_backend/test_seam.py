@@ -2,7 +2,8 @@
 
 RCLPY_JAZZY transcribes the parameter lists of the rclpy functions the nodes use,
 from rclpy's jazzy branch (rclpy/node.py, utilities.py, __init__.py, clock.py,
-time.py, publisher.py at commit 85415f71; client.py and task.py for services):
+time.py, publisher.py at commit 85415f71; client.py and task.py for services; executors.py
+for the executor):
 positional names in order, the required ones, and keyword-only names.
 """
 
@@ -19,7 +20,7 @@ import pytest
 import shark_backend
 from shark_backend._dds import ros
 from shark_backend.dds.clock import Clock, Time
-from shark_backend.dds.node import Node, Publisher, Subscription
+from shark_backend.dds.node import Node, Publisher, SingleThreadedExecutor, Subscription
 from shark_backend.dds.services import Client, Future
 
 SRC = Path(__file__).resolve().parents[2] / 'src'
@@ -28,7 +29,8 @@ NODE_SOURCES = [SRC / 'shark_sim' / 'shark_sim' / 'sim_node.py', SRC / 'shark_si
                 SRC / 'shark_control' / 'shark_control' / 'barycenter_node.py',
                 SRC / 'shark_backend' / 'shark_backend' / '__init__.py',  # run_node, the nodes' main()
                 SRC / 'shark_backend' / 'shark_backend' / 'counting.py',  # the nodes' counted publishers
-                SRC / 'shark_bag' / 'shark_bag' / 'recorder.py', SRC / 'shark_bag' / 'shark_bag' / 'play.py']
+                SRC / 'shark_bag' / 'shark_bag' / 'recorder.py', SRC / 'shark_bag' / 'shark_bag' / 'play.py',
+                SRC / 'shark_sim' / 'shark_sim' / 'robot.py']
 
 # name: (positional parameters without self, how many of them are required, keyword-only parameters)
 RCLPY_JAZZY: dict[str, tuple[list[str], int, list[str]]] = {
@@ -64,6 +66,13 @@ RCLPY_JAZZY: dict[str, tuple[list[str], int, list[str]]] = {
     'Subscription.get_publisher_count': ([], 0, []),
     'Clock.now': ([], 0, []),
     'Time.to_msg': ([], 0, []),
+    'SingleThreadedExecutor.__init__': ([], 0, ['context']),
+    'SingleThreadedExecutor.add_node': (['node'], 1, []),
+    'SingleThreadedExecutor.remove_node': (['node'], 1, []),
+    'SingleThreadedExecutor.get_nodes': ([], 0, []),
+    'SingleThreadedExecutor.spin_once': (['timeout_sec'], 0, []),
+    'SingleThreadedExecutor.spin': ([], 0, []),
+    'SingleThreadedExecutor.shutdown': (['timeout_sec'], 0, []),
     'init': ([], 0, ['args', 'context', 'domain_id', 'signal_handler_options']),
     'spin': (['node', 'executor'], 1, []),
     'spin_once': (['node'], 1, ['executor', 'timeout_sec']),
@@ -84,6 +93,8 @@ OURS: dict[str, Callable[..., Any]] = {
     'Publisher.publish': Publisher.publish, 'Publisher.get_subscription_count': Publisher.get_subscription_count,
     'Subscription.get_publisher_count': Subscription.get_publisher_count,
     'Clock.now': Clock.now, 'Time.to_msg': Time.to_msg,
+    **{f'SingleThreadedExecutor.{n}': getattr(SingleThreadedExecutor, n)
+       for n in ('__init__', 'add_node', 'remove_node', 'get_nodes', 'spin_once', 'spin', 'shutdown')},
     **{n: getattr(ros, n) for n in ('init', 'spin', 'spin_once', 'spin_until_future_complete', 'ok', 'shutdown',
                                     'try_shutdown')},
 }
@@ -163,7 +174,7 @@ def test_the_seam_exports_the_same_names_for_both_backends() -> None:
                     and any(isinstance(t, ast.Name) and t.id == '__all__' for t in n.targets))
     names = {e.value for e in exported.value.elts}  # type: ignore[attr-defined]
     assert names == set(_dds.__all__)
-    assert set(shark_backend.__all__) - {'BACKEND', 'run_node', 'request_stop'} == names
+    assert set(shark_backend.__all__) - {'BACKEND', 'run_node', 'run_nodes', 'request_stop'} == names
     assert shark_backend.BACKEND == 'dds'
 
 

@@ -16,7 +16,7 @@ Set ``SHARK_BACKEND=dds`` to use the DDS backend even where rclpy exists.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from shark_backend.interrupts import request_stop
@@ -46,6 +46,7 @@ if BACKEND == 'rclpy':
         QoSProfile,
         ReliabilityPolicy,
         SetParametersResult,
+        SingleThreadedExecutor,
         Time,
         message,
         qos_profile_sensor_data,
@@ -67,6 +68,7 @@ else:
         QoSProfile,
         ReliabilityPolicy,
         SetParametersResult,
+        SingleThreadedExecutor,
         Time,
         message,
         qos_profile_sensor_data,
@@ -83,15 +85,32 @@ def run_node(factory: Callable[[], Any], args: list[str] | None = None) -> int:
     out reaches /rosout. Returns the process exit status (0), so a node's main() is
     ``return run_node(MyNode, args)``.
     """
+    return run_nodes([factory], args)
+
+
+def run_nodes(factories: Sequence[Callable[[], Any]], args: list[str] | None = None) -> int:
+    """:func:`run_node` for several nodes in one process: built in order, spun by one executor.
+
+    Each node reads its own section of a ``--params-file`` (and every ``-p`` rule), as it
+    would in a process of its own; a request_stop() from any of them ends them all. The
+    nodes are destroyed last to first.
+    """
     ros.init(args=args)
-    node = None
+    nodes: list[Any] = []
+    executor = None
     try:
-        node = factory()
-        ros.spin(node)
+        for factory in factories:
+            nodes.append(factory())
+        executor = SingleThreadedExecutor()
+        for node in nodes[1:]:
+            executor.add_node(node)
+        ros.spin(nodes[0], executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        if executor is not None:
+            executor.shutdown()
+        for node in reversed(nodes):
             node.destroy_node()
         ros.try_shutdown()
     return 0
@@ -112,6 +131,7 @@ __all__ = [
     'QoSProfile',
     'ReliabilityPolicy',
     'SetParametersResult',
+    'SingleThreadedExecutor',
     'Time',
     'message',
     'qos_profile_sensor_data',
@@ -119,4 +139,5 @@ __all__ = [
     'request_stop',
     'ros',
     'run_node',
+    'run_nodes',
 ]

@@ -7,7 +7,7 @@ from types import SimpleNamespace
 from shark_backend.dds import node as _node
 from shark_backend.dds.clock import Duration, Time
 from shark_backend.dds.messages import message_class as message
-from shark_backend.dds.node import ExternalShutdownException, Node
+from shark_backend.dds.node import ExternalShutdownException, Node, SingleThreadedExecutor
 from shark_backend.dds.parameters import (
     FloatingPointRange,
     IntegerRange,
@@ -33,6 +33,6 @@ ros = SimpleNamespace(init=_node.init, ok=_node.ok, shutdown=_node.shutdown, try
 __all__ = [
     'DurabilityPolicy', 'Duration', 'ExternalShutdownException', 'FloatingPointRange', 'HistoryPolicy',
     'IntegerRange', 'InvalidParameterValueException', 'Node', 'Parameter', 'ParameterDescriptor', 'QoSProfile',
-    'ReliabilityPolicy', 'SetParametersResult', 'Time', 'message', 'qos_profile_sensor_data',
+    'ReliabilityPolicy', 'SetParametersResult', 'SingleThreadedExecutor', 'Time', 'message', 'qos_profile_sensor_data',
     'qos_profile_system_default', 'ros',
 ]

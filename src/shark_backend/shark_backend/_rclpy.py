@@ -85,6 +85,6 @@ ros = SimpleNamespace(init=init, ok=rclpy.ok, shutdown=rclpy.shutdown, try_shutd
 __all__ = [
     'DurabilityPolicy', 'Duration', 'ExternalShutdownException', 'FloatingPointRange', 'HistoryPolicy',
     'IntegerRange', 'InvalidParameterValueException', 'Node', 'Parameter', 'ParameterDescriptor', 'QoSProfile',
-    'ReliabilityPolicy', 'SetParametersResult', 'Time', 'message', 'qos_profile_sensor_data',
+    'ReliabilityPolicy', 'SetParametersResult', 'SingleThreadedExecutor', 'Time', 'message', 'qos_profile_sensor_data',
     'qos_profile_system_default', 'ros',
 ]

@@ -818,35 +818,88 @@ class Node:
         return SetParametersResult(successful=True)
 
 
-def _spin_once(node: Node, timeout_sec: float | None) -> None:
-    context = node.context
-    if context.shut_down:
+def _spin_nodes_once(nodes: Sequence[Node], timeout_sec: float | None) -> None:
+    """One wait for the nodes' work (bounded), then what is ready: their samples, requests and replies, then
+    their due timers, node by node in the order given."""
+    context = _context
+    if context is None or context.shut_down:
         raise ExternalShutdownException('context shut down')
-    waits = [t.due_in() for t in node.timers]
+    waits = [t.due_in() for node in nodes for t in node.timers]
     pending = [w for w in waits if w is not None]
     limit = _MAX_WAIT_NS if timeout_sec is None else min(_MAX_WAIT_NS, int(timeout_sec * 1e9))
     wait_ns = max(0, min([limit, *pending]))
     ready = context.waits.wait(wait_ns)
     for owner, dispatch in ready:
-        if owner is node:
+        if owner in nodes:  # nodes compare by identity
             dispatch()
-    for timer in list(node.timers):
-        due = timer.due_in()
-        if due is not None and due <= 0:
-            timer.fire()
+    for node in nodes:
+        for timer in list(node.timers):
+            due = timer.due_in()
+            if due is not None and due <= 0:
+                timer.fire()
     if context.shut_down:
         raise ExternalShutdownException('context shut down')
 
 
-def spin_once(node: Node, *, timeout_sec: float | None = None) -> None:
+class SingleThreadedExecutor:
+    """rclpy's SingleThreadedExecutor: the nodes added share one wait, and their callbacks run in turn.
+
+    Several nodes in one process (sim_node and its controllers) exchange their messages
+    through the process's one participant, with no other process to wake on each of them.
+    """
+
+    def __init__(self, *, context: Any = None) -> None:
+        self._nodes: list[Node] = []
+
+    def add_node(self, node: Node) -> bool:
+        """Spin ``node`` too; False if it was already added."""
+        if any(node is n for n in self._nodes):
+            return False
+        self._nodes.append(node)
+        return True
+
+    def remove_node(self, node: Node) -> None:
+        self._nodes = [n for n in self._nodes if n is not node]
+
+    def get_nodes(self) -> list[Node]:
+        return list(self._nodes)
+
+    def spin_once(self, timeout_sec: float | None = None) -> None:
+        """Wait for work (bounded) and do what is ready, for every node added."""
+        with GATE.callbacks():
+            _spin_nodes_once(tuple(self._nodes), timeout_sec)
+
+    def spin(self) -> None:
+        """Process the nodes' work until interrupted, asked to stop, or the context shuts down."""
+        GATE.spin(lambda: _spin_nodes_once(tuple(self._nodes), None))
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        """Stop spinning the nodes (they stay alive, as in rclpy)."""
+        self._nodes.clear()
+        return True
+
+
+def spin_once(node: Node, *, executor: SingleThreadedExecutor | None = None, timeout_sec: float | None = None) -> None:
     """Wait for work (bounded) and do what is ready: samples, requests and replies, then due timers."""
+    if executor is not None:
+        executor.add_node(node)
+        executor.spin_once(timeout_sec)
+        return
     with GATE.callbacks():
-        _spin_once(node, timeout_sec)
+        _spin_nodes_once((node,), timeout_sec)
 
 
-def spin(node: Node) -> None:
-    """Process the node's work until interrupted, asked to stop, or the context shuts down."""
-    GATE.spin(lambda: _spin_once(node, None))
+def spin(node: Node, executor: SingleThreadedExecutor | None = None) -> None:
+    """Process the node's work (and that of the executor's other nodes) until interrupted, asked to stop, or
+    the context shuts down."""
+    if executor is None:
+        GATE.spin(lambda: _spin_nodes_once((node,), None))
+        return
+    executor.add_node(node)
+    try:
+        executor.spin()
+    finally:
+        executor.remove_node(node)
 
 
 def spin_until_future_complete(node: Node, future: Future, *, timeout_sec: float | None = None) -> None:

@@ -1,0 +1,104 @@
+"""Several nodes in one process, under either backend: one executor spins them all; run_nodes' lifecycle."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+from shark_backend import Node, QoSProfile, SingleThreadedExecutor, message, request_stop, ros, run_nodes
+
+Int32 = message('std_msgs/msg/Int32')
+RELIABLE = QoSProfile(depth=10)
+
+
+class Asker(Node):
+    """Sends 1, 2, 3, ... each once its previous number has come back plus 1000."""
+
+    def __init__(self) -> None:
+        super().__init__('asker')
+        self.answers: list[int] = []
+        self._out = self.create_publisher(Int32, 'question', RELIABLE)
+        self.create_subscription(Int32, 'answer', self._on_answer, RELIABLE)
+        self._next = 1
+        self._ask = self.create_timer(0.01, self._send)
+
+    def _send(self) -> None:
+        if self._out.get_subscription_count() and len(self.answers) == self._next - 1:
+            self._out.publish(Int32(data=self._next))
+            self._next += 1
+
+    def _on_answer(self, msg: object) -> None:
+        self.answers.append(int(msg.data))  # type: ignore[attr-defined]
+
+
+class Answerer(Node):
+    """Answers each number with the number plus 1000."""
+
+    def __init__(self) -> None:
+        super().__init__('answerer')
+        self.heard: list[int] = []
+        self._out = self.create_publisher(Int32, 'answer', RELIABLE)
+        self.create_subscription(Int32, 'question', self._on_question, RELIABLE)
+
+    def _on_question(self, msg: object) -> None:
+        self.heard.append(int(msg.data))  # type: ignore[attr-defined]
+        self._out.publish(Int32(data=int(msg.data) + 1000))  # type: ignore[attr-defined]
+
+
+def test_one_executor_runs_both_nodes_callbacks(ros_init: Callable[..., None]) -> None:
+    ros_init()
+    asker, answerer = Asker(), Answerer()
+    executor = SingleThreadedExecutor()
+    assert executor.add_node(asker)
+    assert executor.add_node(answerer)
+    assert not executor.add_node(asker), 'a node added twice is spun once'
+    deadline = time.monotonic() + 20.0
+    while len(asker.answers) < 5 and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    executor.shutdown()
+    assert answerer.heard[:5] == [1, 2, 3, 4, 5], 'each question asked once its answer came, in order'
+    assert asker.answers[:5] == [1001, 1002, 1003, 1004, 1005]
+    answerer.destroy_node()
+    asker.destroy_node()
+
+
+def test_spin_with_an_executor_spins_its_other_nodes_too(ros_init: Callable[..., None]) -> None:
+    ros_init()
+    answerer = Answerer()
+    asker = Asker()
+    executor = SingleThreadedExecutor()
+    executor.add_node(answerer)
+    asker.create_timer(0.01, lambda: request_stop() if len(asker.answers) >= 3 else None)
+    stopper = answerer.create_timer(20.0, request_stop)  # bounds the test if the answers never come
+    ros.spin(asker, executor)
+    executor.shutdown()
+    assert asker.answers[:3] == [1001, 1002, 1003]
+    answerer.destroy_timer(stopper)
+    answerer.destroy_node()
+    asker.destroy_node()
+
+
+def test_run_nodes_builds_in_order_and_destroys_last_to_first(dds_env: dict[str, str]) -> None:
+    events: list[str] = []
+
+    def recorded(kind: type[Node]) -> Callable[[], Node]:
+        class Recorded(kind):  # type: ignore[misc, valid-type]
+            def destroy_node(self) -> None:
+                events.append(f'destroy {self.get_name()} ok={ros.ok()}')
+                super().destroy_node()
+
+        def build() -> Node:
+            node = Recorded()
+            events.append(f'built {node.get_name()}')
+            return node
+        return build
+
+    class StoppingAsker(Asker):
+        def _on_answer(self, msg: object) -> None:
+            super()._on_answer(msg)
+            if len(self.answers) == 3:
+                request_stop()  # from one node's callback: the whole process's spin ends
+
+    assert run_nodes([recorded(StoppingAsker), recorded(Answerer)], ['test', '--ros-args']) == 0
+    assert events == ['built asker', 'built answerer', 'destroy answerer ok=True', 'destroy asker ok=True']
+    assert not ros.ok(), 'the context is shut down after the nodes'
