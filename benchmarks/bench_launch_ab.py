@@ -1,9 +1,12 @@
 """The main job (or a survey) through shark-launch, two checkouts in alternated runs.
 
     CYCLONEDDS_URI=file://$PWD/src/shark_sim/config/cyclonedds_loopback.xml ROS_DOMAIN_ID=131 \\
-        .venv/bin/python benchmarks/bench_launch_ab.py BEFORE AFTER [--what mission|survey] [--runs 3]
+        .venv/bin/python benchmarks/bench_launch_ab.py BEFORE AFTER [--what mission|survey] [--runs 3] \\
+        [--before-flag FLAG] [--after-flag FLAG]
 
-Each run is ``python -m shark_sim.launcher --<what> --free-run --record DIR`` with the
+Each run is ``python -m shark_sim.launcher --<what> --free-run --record DIR`` (and the
+side's ``--before-flag``/``--after-flag`` flags, such as ``--one-process``, so that one
+checkout can be compared with itself) with the
 checkout's packages first on PYTHONPATH, so each uses its own code and its own numba
 cache (one warm-up run of each first, not counted, fills the caches). Per run: the
 wall time in all and from sim_node's "stepping" line (lockstep engaged) to the end,
@@ -32,7 +35,7 @@ def _path(checkout: Path) -> str:
     return os.pathsep.join(str(checkout / 'src' / package) for package in PACKAGES)
 
 
-def one_run(checkout: Path, what: str) -> tuple[float, float, float]:
+def one_run(checkout: Path, what: str, flags: list[str]) -> tuple[float, float, float]:
     """Wall time in all, wall time after lockstep engaged, and the graph's CPU time, s, of one run."""
     with tempfile.TemporaryDirectory() as scratch:
         usage = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -40,7 +43,7 @@ def one_run(checkout: Path, what: str) -> tuple[float, float, float]:
         stepping = None
         launcher = subprocess.Popen(
             [sys.executable, '-m', 'shark_sim.launcher', f'--{what}', '--free-run', '--record',
-             str(Path(scratch) / 'bag'), '--timeout', '300'],
+             str(Path(scratch) / 'bag'), '--timeout', '300', *flags],
             env={**os.environ, 'PYTHONPATH': _path(checkout)}, cwd=checkout, stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT, text=True)
         assert launcher.stdout is not None
@@ -63,15 +66,18 @@ def one_run(checkout: Path, what: str) -> tuple[float, float, float]:
 def main() -> int:
     parser = checkouts_parser(__doc__, 3)
     parser.add_argument('--what', choices=('mission', 'survey'), default='mission', help='the graph to run')
+    parser.add_argument('--before-flag', action='append', default=[], help="a launcher flag of BEFORE's runs")
+    parser.add_argument('--after-flag', action='append', default=[], help="a launcher flag of AFTER's runs")
     args = parser.parse_args()
     checkouts = {'before': args.before.resolve(), 'after': args.after.resolve()}
+    flags = {'before': args.before_flag, 'after': args.after_flag}
     for name, checkout in checkouts.items():
-        wall, _, _ = one_run(checkout, args.what)
+        wall, _, _ = one_run(checkout, args.what, flags[name])
         print(f'warm-up {name}: {wall:.1f} s', flush=True)
     results: dict[str, list[tuple[float, float, float]]] = {name: [] for name in checkouts}
     for run in range(args.runs):
         for name, checkout in checkouts.items():
-            results[name].append(one_run(checkout, args.what))
+            results[name].append(one_run(checkout, args.what, flags[name]))
             wall, after_start, cpu = results[name][-1]
             print(f'run {run + 1}/{args.runs} {name}: {wall:.1f} s in all, {after_start:.1f} s after lockstep '
                   f'engaged, {cpu:.1f} CPU s', flush=True)

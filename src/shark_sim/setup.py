@@ -26,6 +26,7 @@ setup(
             'calibrate = shark_sim.calibrate:main',
             'turning = shark_sim.turning:main',
             'sim_node = shark_sim.sim_node:main',
+            'robot = shark_sim.robot:main',
             'mission_node = shark_sim.mission:main',
             'survey_node = shark_sim.survey_node:main',
             'launch = shark_sim.launcher:main',

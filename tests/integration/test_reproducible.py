@@ -2,8 +2,10 @@
 
 Runs the main job's mission (shortened with the mission's ``duration_scale``) twice
 through ``shark-launch --mission --free-run --record``, the second time with the
-nodes started in the reverse order and a busy loop taking a core, and compares the
-two bags topic by topic: the same messages, byte for byte, in the same order. Then
+nodes started in the reverse order, the robot's three nodes as one process
+(``--one-process``, as the main job runs them) and a busy loop taking a core, and
+compares the two bags topic by topic: the same messages, byte for byte, in the same
+order. Then
 the same for a short survey (``--survey``), where the commands come from the
 autopilot in closed loop on the sensors, so the simulator holds at its ticks too.
 Everything goes through the launcher and the bags, so it runs under rclpy too.
@@ -115,12 +117,13 @@ def first_difference(a: list[bytes], b: list[bytes]) -> str:
 
 
 def assert_same_runs(what: str, dds_env: dict[str, str], params: Path, tmp_path: Path, cutoff: float) -> None:
-    """Two runs of ``what``, the second reversed and loaded, publish the same bytes before ``cutoff`` (s)."""
+    """Two runs of ``what``, the second reversed, loaded and the robot one process, publish the same bytes before
+    ``cutoff`` (s)."""
     env = {**dds_env, 'ROS_DOMAIN_ID': str(int(dds_env['ROS_DOMAIN_ID']) + 11)}
     first_out = run_graph(what, env, params, tmp_path / 'first')
     with busy_core():
         second_out = run_graph(what, {**env, 'ROS_DOMAIN_ID': str(int(dds_env['ROS_DOMAIN_ID']) + 12)}, params,
-                               tmp_path / 'second', '--reverse-start')
+                               tmp_path / 'second', '--reverse-start', '--one-process')
     first, second = sim_messages(tmp_path / 'first', cutoff), sim_messages(tmp_path / 'second', cutoff)
     for topic in SIM_TOPICS:
         assert first[topic], f'{topic}: nothing recorded\n{first_out}'

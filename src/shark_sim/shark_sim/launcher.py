@@ -7,8 +7,10 @@ separate processes with the same parameter file the Jazzy launch file passes,
 prefixes their output with their names, and shuts them all down on Ctrl-C (SIGINT
 to each, SIGKILL after a grace period), or when the mission or the time limit
 ends. ``--free-run`` lets the simulator run as fast as it can on sim time, the
-others following /clock. ``--robot-parameters BASE OVERLAY...`` gives the nodes
-that read the robot's parameter set their ``robot_parameters``.
+others following /clock. ``--one-process`` runs sim_node, gait_node and
+barycenter_node as one process (``shark_sim.robot``, one executor), the rest of the
+graph as before. ``--robot-parameters BASE OVERLAY...`` gives the nodes that read
+the robot's parameter set their ``robot_parameters``.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Sequence
@@ -56,6 +59,9 @@ SURVEY = NodeProcess('survey_node', 'shark_sim.survey_node')
 # A survey runs with the firmware's command timeout armed: the autopilot sends a gait command every tick,
 # so two seconds without one means it died, and the robot surfaces.
 SURVEY_SIM = NodeProcess('sim_node', 'shark_sim.sim_node', ('-p', 'command_timeout:=2.0'))
+# The emulated robot as one process: the simulator and the controllers that answer its every frame.
+ROBOT = NodeProcess('robot', 'shark_sim.robot')
+ROBOT_MEMBERS = ('sim_node', 'gait_node', 'barycenter_node')
 RECORDER = 'recorder_node'
 RECORDER_HEAD_START_S = 2.0  # its start-up, imports included, before the graph appears
 
@@ -87,9 +93,9 @@ def autopilot_rate(params_file: Path) -> float:
     return UPDATE_RATE
 
 
-def node_command(node: NodeProcess, params_file: Path, free_run: bool, extra: Sequence[str] = ()) -> list[str]:
-    """The command line that starts ``node`` with the shared parameters."""
-    args = [sys.executable, '-m', node.module, '--ros-args', '--params-file', str(params_file)]
+def node_rules(node: NodeProcess, free_run: bool, extra: Sequence[str] = ()) -> list[str]:
+    """The ROS arguments ``node`` gets beside the shared parameter file."""
+    args: list[str] = []
     if free_run:
         if node.name == 'sim_node':
             # Lockstep: a free run is the same run however loaded the machine (the controller never lags).
@@ -97,6 +103,51 @@ def node_command(node: NodeProcess, params_file: Path, free_run: bool, extra: Se
         elif node.sim_time:
             args += ['-p', 'use_sim_time:=true']
     return [*args, *node.extra, *extra]
+
+
+def node_command(node: NodeProcess, params_file: Path, free_run: bool, extra: Sequence[str] = ()) -> list[str]:
+    """The command line that starts ``node`` with the shared parameters."""
+    return [sys.executable, '-m', node.module, '--ros-args', '--params-file', str(params_file),
+            *node_rules(node, free_run, extra)]
+
+
+def parameter_sections(members: Sequence[NodeProcess], free_run: bool) -> dict[str, object]:
+    """Each node's ``-p`` rules as its section of a parameter file, for nodes that share a process.
+
+    A ``-p`` rule reaches every node of its process (sim_node's ``real_time`` and the
+    controllers' ``use_sim_time`` must not), a file section only its own. Values are read
+    as YAML, as rcl reads ``-p`` values.
+    """
+    sections: dict[str, object] = {}
+    for member in members:
+        rules = node_rules(member, free_run)
+        values = {}
+        for flag, rule in zip(rules[::2], rules[1::2], strict=True):
+            if flag != '-p' or ':=' not in rule:
+                raise ValueError(f'{member.name}: {flag} {rule}: only -p name:=value rules can share a process')
+            name, value = rule.split(':=', 1)
+            values[name] = yaml.safe_load(value)
+        sections[member.name] = {'ros__parameters': values}
+    return sections
+
+
+def graph_commands(nodes: Sequence[NodeProcess], params_file: Path, free_run: bool,
+                   one_process: Path | None = None) -> list[tuple[str, list[str]]]:
+    """Each process's name and command line, in start order.
+
+    With ``one_process`` (a file to write their parameter sections into), sim_node,
+    gait_node and barycenter_node become one process, ``robot``, where the first of them
+    would have started.
+    """
+    commands = [(node.name, node_command(node, params_file, free_run)) for node in nodes]
+    members = [node for node in nodes if node.name in ROBOT_MEMBERS]
+    if one_process is None or not members:
+        return commands
+    one_process.write_text(yaml.safe_dump(parameter_sections(members, free_run)), encoding='utf-8')
+    robot = (ROBOT.name, [*node_command(ROBOT, params_file, False), '--params-file', str(one_process)])
+    at = next(i for i, (name, _) in enumerate(commands) if name in ROBOT_MEMBERS)
+    return [*[c for c in commands[:at] if c[0] not in ROBOT_MEMBERS], robot,
+            *[c for c in commands[at:] if c[0] not in ROBOT_MEMBERS]]
 
 
 def _relay(name: str, stream: IO[str], sink: IO[str]) -> None:
@@ -109,8 +160,9 @@ class Graph:
     """The running processes."""
 
     def __init__(self, nodes: Sequence[NodeProcess], params_file: Path, free_run: bool,
-                 env: dict[str, str] | None = None, reverse: bool = False) -> None:
+                 env: dict[str, str] | None = None, reverse: bool = False, one_process: bool = False) -> None:
         self.processes: dict[str, subprocess.Popen[str]] = {}
+        self._files = tempfile.TemporaryDirectory(prefix='shark-launch-')
         # A recorder starts first, so it has subscribed before the others publish; ``reverse`` starts the
         # others last to first (a run must not depend on the order).
         ordered = sorted(reversed(nodes) if reverse else nodes, key=lambda n: n.name != RECORDER)
@@ -121,15 +173,15 @@ class Graph:
             lockstep = {'sim_node': rate, 'gait_node': rate, 'barycenter_node': rate,
                         AUTOPILOT.name: ('-p', 'lockstep:=true')}
             ordered = [replace(n, extra=(*n.extra, *lockstep.get(n.name, ()))) for n in ordered]
-        for node in ordered:
+        sections = Path(self._files.name) / 'robot.yaml' if one_process else None
+        for name, command in graph_commands(ordered, params_file, free_run, sections):
             # Own session: a terminal's Ctrl-C reaches the launcher only, which forwards it once.
-            process = subprocess.Popen(node_command(node, params_file, free_run), env=env, text=True,
-                                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, bufsize=1,
-                                       start_new_session=True)
+            process = subprocess.Popen(command, env=env, text=True, stdout=subprocess.PIPE,
+                                       stderr=subprocess.STDOUT, bufsize=1, start_new_session=True)
             assert process.stdout is not None
-            threading.Thread(target=_relay, args=(node.name, process.stdout, sys.stdout), daemon=True).start()
-            self.processes[node.name] = process
-            if node.name == RECORDER:
+            threading.Thread(target=_relay, args=(name, process.stdout, sys.stdout), daemon=True).start()
+            self.processes[name] = process
+            if name == RECORDER:
                 time.sleep(RECORDER_HEAD_START_S)
 
     def poll(self) -> dict[str, int]:
@@ -152,6 +204,7 @@ class Graph:
                 process.kill()
                 codes[name] = process.wait()
                 print(f'shark-launch: {name} ignored SIGINT for {GRACE_S:g} s and was killed', file=sys.stderr)
+        self._files.cleanup()
         return codes
 
 
@@ -167,6 +220,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--survey', action='store_true',
                         help='fly the lawnmower survey with the autopilot, print its figures, then stop')
     parser.add_argument('--timeout', type=float, default=0.0, help='stop after this many wall seconds (0: never)')
+    parser.add_argument('--one-process', action='store_true',
+                        help='run sim_node, gait_node and barycenter_node in one process (one executor), so that '
+                        'lockstep\'s round trips stay in it: faster on a machine with few cores')
     parser.add_argument('--reverse-start', action='store_true',
                         help='start the nodes in the reverse order (the recorder still first)')
     parser.add_argument('--record', metavar='BAG', nargs='?', const='', default=None,
@@ -195,7 +251,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         nodes = [replace(n, extra=(*n.extra, *robot)) if n.name in ROBOT_NODES else n for n in nodes]
     if args.record is not None:
         nodes.append(NodeProcess(RECORDER, 'shark_bag.recorder', ('-p', f'output:={args.record}'), sim_time=False))
-    graph = Graph(nodes, params_file, args.free_run, dict(os.environ), args.reverse_start)
+    graph = Graph(nodes, params_file, args.free_run, dict(os.environ), args.reverse_start, args.one_process)
     start = time.monotonic()
     try:
         while True:
