@@ -40,6 +40,18 @@ def test_parses_what_users_type(tmp_path: Path) -> None:
     assert args.remaining == ['prog', 'keep', 'after']
 
 
+def test_a_node_prefix_scopes_a_parameter_rule_as_rcl_reads_it() -> None:
+    args = parse_ros_arguments(['prog', '--ros-args', '-p', 'sim_node:real_time:=false',
+                                '-p', 'robot_parameters:=/a/base.yaml:/b/overlay.yaml', '-p', 'sim_node:a.b:=1'])
+    assert args.parameter_sources == [ParameterRule('real_time', False, 'sim_node'),
+                                      ParameterRule('robot_parameters', '/a/base.yaml:/b/overlay.yaml'),
+                                      ParameterRule('a.b', 1, 'sim_node')]
+    rules = args.parameter_sources
+    assert node_overrides(rules, '/sim_node') == {'real_time': False, 'a.b': 1,
+                                                  'robot_parameters': '/a/base.yaml:/b/overlay.yaml'}
+    assert node_overrides(rules, '/gait_node') == {'robot_parameters': '/a/base.yaml:/b/overlay.yaml'}
+
+
 @pytest.mark.parametrize(('argv', 'message'), [
     (['p', '--ros-args', '-p'], '-p: missing its value'),
     (['p', '--ros-args', '-p', 'rate'], r"-p 'rate': expected name:=value"),

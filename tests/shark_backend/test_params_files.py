@@ -45,3 +45,14 @@ def test_keys_wildcards_and_precedence(ros_init: Callable[..., None], tmp_path: 
     params = (('everywhere', 0.0), ('level', 0.0), ('fleet', False))
     assert _declared('probe_a', *params) == {'everywhere': 5.0, 'level': 1.0, 'fleet': True}
     assert _declared('probe_b', *params) == {'everywhere': 5.0, 'level': 3.0, 'fleet': True}
+
+
+def test_a_node_prefixed_rule_reaches_that_node_only(ros_init: Callable[..., None], tmp_path: Path) -> None:
+    path = tmp_path / 'params.yaml'
+    path.write_text(yaml.safe_dump({'probe_a': {'ros__parameters': {'level': 2.0}}}), encoding='utf-8')
+    # rcl files a prefixed rule under its node's key: after the file's key of that name, so it wins.
+    ros_init('--params-file', str(path), '-p', 'probe_a:level:=4.0', '-p', 'everywhere:=5.0',
+             '-p', 'probe_b:only_b:=true')
+    params = (('everywhere', 0.0), ('level', 0.0), ('only_b', False))
+    assert _declared('probe_a', *params) == {'everywhere': 5.0, 'level': 4.0, 'only_b': False}
+    assert _declared('probe_b', *params) == {'everywhere': 5.0, 'level': 0.0, 'only_b': True}

@@ -1,4 +1,4 @@
-"""shark-launch's command lines: one process per node, or the robot's three nodes as one process."""
+"""shark-launch's command lines: one process per node, or the robot's three nodes as one, each with its own rules."""
 
 from __future__ import annotations
 
@@ -15,14 +15,13 @@ from shark_sim.launcher import (
     NodeProcess,
     default_params_file,
     graph_commands,
-    parameter_sections,
+    scoped_rules,
 )
 
 
-def _rules(command: list[str]) -> dict[str, object]:
-    """A one-node command line's ``-p name:=value`` rules, their values read as YAML (as rcl reads them)."""
-    pairs = [command[i + 1].split(':=', 1) for i, arg in enumerate(command) if arg == '-p']
-    return {name: yaml.safe_load(value) for name, value in pairs}
+def _rules(command: list[str]) -> list[str]:
+    """A command line's ``-p`` rules, in order."""
+    return [command[i + 1] for i, arg in enumerate(command) if arg == '-p']
 
 
 def _files(command: list[str]) -> list[Path]:
@@ -42,7 +41,7 @@ def test_one_process_runs_the_robots_nodes_where_the_first_would_start(params_fi
     nodes = [recorder, *NODES, MISSION]
     separate = graph_commands(nodes, params_file, True)
     assert [name for name, _ in separate] == [RECORDER, 'sim_node', 'gait_node', 'barycenter_node', 'mission_node']
-    composed = graph_commands(nodes, params_file, True, tmp_path / 'robot.yaml')
+    composed = graph_commands(nodes, params_file, True, one_process=True)
     assert [name for name, _ in composed] == [RECORDER, 'robot', 'mission_node']
     assert composed[1][1][1:3] == ['-m', 'shark_sim.robot']
     assert dict(composed)[RECORDER] == dict(separate)[RECORDER]
@@ -56,23 +55,21 @@ def test_each_node_of_the_one_process_reads_what_it_would_read_alone(params_file
     params_file = default_params_file() if packaged else params_file
     nodes = [replace(NODES[0], extra=('-p', 'command_timeout:=2.0')), *NODES[1:]]
     separate = dict(graph_commands(nodes, params_file, free_run))
-    robot = dict(graph_commands(nodes, params_file, free_run, tmp_path / 'robot.yaml'))['robot']
-    assert '-p' not in robot, 'a -p rule would reach all three nodes'
-    shared, own = _files(robot)
-    assert shared == params_file, 'the shared file first, as each node had it'
-    sections = yaml.safe_load(own.read_text(encoding='utf-8'))
-    assert set(sections) == {'sim_node', 'gait_node', 'barycenter_node'}
-    for node in sections:
+    robot = dict(graph_commands(nodes, params_file, free_run, one_process=True))['robot']
+    assert _files(robot) == [params_file], 'the shared file, which each node reads its own section of'
+    for node in ('sim_node', 'gait_node', 'barycenter_node'):
         assert _files(separate[node]) == [params_file]
-        assert sections[node] == {'ros__parameters': _rules(separate[node])}, node
+        mine = [rule.split(':', 1)[1] for rule in _rules(robot) if rule.split(':', 1)[0] == node]
+        assert mine == _rules(separate[node]), node
+    assert all(rule.split(':', 1)[0] in separate for rule in _rules(robot)), 'every rule scoped to one node'
     if free_run:
         # Only sim_node free-runs; only the controllers follow /clock.
-        assert sections['sim_node']['ros__parameters'] == {'real_time': False, 'lockstep': True,
-                                                           'command_timeout': 2.0}
-        assert sections['gait_node']['ros__parameters'] == {'use_sim_time': True}
+        assert _rules(robot) == ['sim_node:real_time:=false', 'sim_node:lockstep:=true',
+                                 'sim_node:command_timeout:=2.0', 'gait_node:use_sim_time:=true',
+                                 'barycenter_node:use_sim_time:=true']
 
 
 def test_only_parameter_rules_can_share_a_process() -> None:
     remapped = NodeProcess('sim_node', 'shark_sim.sim_node', ('-r', 'imu/data:=imu'))
     with pytest.raises(ValueError, match=r'sim_node: -r imu/data:=imu: only -p'):
-        parameter_sections([remapped], True)
+        scoped_rules([remapped], True)

@@ -20,7 +20,6 @@ import os
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from collections.abc import Sequence
@@ -111,40 +110,34 @@ def node_command(node: NodeProcess, params_file: Path, free_run: bool, extra: Se
             *node_rules(node, free_run, extra)]
 
 
-def parameter_sections(members: Sequence[NodeProcess], free_run: bool) -> dict[str, object]:
-    """Each node's ``-p`` rules as its section of a parameter file, for nodes that share a process.
+def scoped_rules(members: Sequence[NodeProcess], free_run: bool) -> list[str]:
+    """Each node's ``-p`` rules scoped to it (``-p node:name:=value``), for nodes that share a process.
 
-    A ``-p`` rule reaches every node of its process (sim_node's ``real_time`` and the
-    controllers' ``use_sim_time`` must not), a file section only its own. Values are read
-    as YAML, as rcl reads ``-p`` values.
+    An unscoped rule reaches every node of its process: sim_node's ``real_time`` and the
+    controllers' ``use_sim_time`` must not.
     """
-    sections: dict[str, object] = {}
+    scoped: list[str] = []
     for member in members:
         rules = node_rules(member, free_run)
-        values = {}
         for flag, rule in zip(rules[::2], rules[1::2], strict=True):
             if flag != '-p' or ':=' not in rule:
                 raise ValueError(f'{member.name}: {flag} {rule}: only -p name:=value rules can share a process')
-            name, value = rule.split(':=', 1)
-            values[name] = yaml.safe_load(value)
-        sections[member.name] = {'ros__parameters': values}
-    return sections
+            scoped += ['-p', f'{member.name}:{rule}']
+    return scoped
 
 
 def graph_commands(nodes: Sequence[NodeProcess], params_file: Path, free_run: bool,
-                   one_process: Path | None = None) -> list[tuple[str, list[str]]]:
+                   one_process: bool = False) -> list[tuple[str, list[str]]]:
     """Each process's name and command line, in start order.
 
-    With ``one_process`` (a file to write their parameter sections into), sim_node,
-    gait_node and barycenter_node become one process, ``robot``, where the first of them
-    would have started.
+    With ``one_process``, sim_node, gait_node and barycenter_node become one process,
+    ``robot``, where the first of them would have started.
     """
     commands = [(node.name, node_command(node, params_file, free_run)) for node in nodes]
     members = [node for node in nodes if node.name in ROBOT_MEMBERS]
-    if one_process is None or not members:
+    if not one_process or not members:
         return commands
-    one_process.write_text(yaml.safe_dump(parameter_sections(members, free_run)), encoding='utf-8')
-    robot = (ROBOT.name, [*node_command(ROBOT, params_file, False), '--params-file', str(one_process)])
+    robot = (ROBOT.name, [*node_command(ROBOT, params_file, False), *scoped_rules(members, free_run)])
     at = next(i for i, (name, _) in enumerate(commands) if name in ROBOT_MEMBERS)
     return [*[c for c in commands[:at] if c[0] not in ROBOT_MEMBERS], robot,
             *[c for c in commands[at:] if c[0] not in ROBOT_MEMBERS]]
@@ -162,7 +155,6 @@ class Graph:
     def __init__(self, nodes: Sequence[NodeProcess], params_file: Path, free_run: bool,
                  env: dict[str, str] | None = None, reverse: bool = False, one_process: bool = False) -> None:
         self.processes: dict[str, subprocess.Popen[str]] = {}
-        self._files = tempfile.TemporaryDirectory(prefix='shark-launch-')
         # A recorder starts first, so it has subscribed before the others publish; ``reverse`` starts the
         # others last to first (a run must not depend on the order).
         ordered = sorted(reversed(nodes) if reverse else nodes, key=lambda n: n.name != RECORDER)
@@ -173,8 +165,7 @@ class Graph:
             lockstep = {'sim_node': rate, 'gait_node': rate, 'barycenter_node': rate,
                         AUTOPILOT.name: ('-p', 'lockstep:=true')}
             ordered = [replace(n, extra=(*n.extra, *lockstep.get(n.name, ()))) for n in ordered]
-        sections = Path(self._files.name) / 'robot.yaml' if one_process else None
-        for name, command in graph_commands(ordered, params_file, free_run, sections):
+        for name, command in graph_commands(ordered, params_file, free_run, one_process):
             # Own session: a terminal's Ctrl-C reaches the launcher only, which forwards it once.
             process = subprocess.Popen(command, env=env, text=True, stdout=subprocess.PIPE,
                                        stderr=subprocess.STDOUT, bufsize=1, start_new_session=True)
@@ -204,7 +195,6 @@ class Graph:
                 process.kill()
                 codes[name] = process.wait()
                 print(f'shark-launch: {name} ignored SIGINT for {GRACE_S:g} s and was killed', file=sys.stderr)
-        self._files.cleanup()
         return codes
 
 

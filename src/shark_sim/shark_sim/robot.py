@@ -1,15 +1,19 @@
 """robot: sim_node, gait_node and barycenter_node in one process, spun by one executor.
 
-The emulated robot as one program: the simulator and the two controllers that run on
-the robot's STM32. Each node keeps its name, parameters, topics and services
+The emulated robot as one program: the simulator and its two onboard controllers, the
+gait law and the barycenter stepper. Each node keeps its name, parameters, topics and services
 (``ros2 node list`` shows all three), and a node elsewhere in the graph sees no
 difference. What changes is the cost of lockstep: each servo frame's /clock and the
 setpoints that answer it pass within one process, where three processes wake one
 another for each and, on a machine with few cores, wait for a core to do so.
 
 Parameters as for three processes: each node reads its own section of a
-``--params-file``; a ``-p`` rule reaches all three, so give one node's own value in a
-file section (``shark-launch --one-process`` writes one).
+``--params-file``; a ``-p name:=value`` rule reaches all three, ``-p node:name:=value``
+only that node (``shark-launch --one-process`` scopes each node's rules so)::
+
+    ros2 run shark_sim robot --ros-args --params-file shark.yaml \\
+        -p sim_node:real_time:=false -p sim_node:lockstep:=true \\
+        -p gait_node:use_sim_time:=true -p barycenter_node:use_sim_time:=true
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
 """The ``--ros-args`` command line and ROS 2 name resolution.
 
-Supports what users type: ``-p name:=value`` / ``--param``, ``--params-file FILE``,
+Supports what users type: ``-p name:=value`` / ``--param`` (``node:name:=value`` for
+one node), ``--params-file FILE``,
 ``-r from:=to`` / ``--remap`` (``node:from:=to`` for one node), ``-r __ns:=/ns``,
 ``-r __node:=name``, ``--log-level LEVEL``; ``--`` ends the ROS arguments.
 """
@@ -33,10 +34,11 @@ class Remap:
 
 @dataclass(frozen=True)
 class ParameterRule:
-    """``-p name:=value``: one parameter for every node of the process."""
+    """``-p name:=value``: one parameter for every node of the process, or for ``node`` (``-p node:name:=value``)."""
 
     name: str
     value: object
+    node: str = '/**'  # a node key, as in a params file
 
 
 @dataclass
@@ -77,7 +79,11 @@ def parse_ros_arguments(argv: list[str]) -> RosArguments:
             i += 1
             if arg in ('-p', '--param'):
                 name, text = _assignment(value, arg)
-                out.parameter_sources.append(ParameterRule(name, yaml.safe_load(text) if text else ''))
+                node, _, scoped = name.partition(':')
+                # As rcl's lexer: a name token and a colon before the parameter's name make a node prefix.
+                rule = ParameterRule(scoped, yaml.safe_load(text) if text else '', node) if scoped and \
+                    _NAME_TOKEN.match(node) else ParameterRule(name, yaml.safe_load(text) if text else '')
+                out.parameter_sources.append(rule)
             elif arg == '--params-file':
                 out.parameter_sources.append(Path(value))
             elif arg == '--log-level':

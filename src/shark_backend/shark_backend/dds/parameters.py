@@ -245,14 +245,14 @@ def node_overrides(sources: list[Path | ParameterRule], fully_qualified: str) ->
 
     rcl reads the ``--params-file`` files and ``-p`` rules in command-line order into one
     table of node keys, each key in the place it first appeared, a later value for the
-    same key and name replacing the earlier; ``-p`` rules are filed under ``/**``
-    (rcl/src/rcl/arguments.c). rclpy walks that table in order and takes the parameters
+    same key and name replacing the earlier; ``-p`` rules are filed under ``/**``, or
+    under their node prefix (rcl/src/rcl/arguments.c). rclpy walks that table in order and takes the parameters
     of every key that matches the node, later keys overriding earlier ones.
     """
     table: dict[str, dict[str, object]] = {}
     for source in sources:
         if isinstance(source, ParameterRule):
-            table.setdefault('/**', {})[source.name] = source.value
+            table.setdefault(source.node, {})[source.name] = source.value
             continue
         for key, values in params_file_sections(source).items():
             table.setdefault(key, {}).update(values)
