@@ -11,10 +11,11 @@ from __future__ import annotations
 import importlib.util
 import sys
 from pathlib import Path
-from types import ModuleType
+from types import ModuleType, SimpleNamespace
 from typing import Any
 
 import pytest
+import yaml
 
 from shark_control.autopilot import UPDATE_RATE
 
@@ -56,16 +57,36 @@ class IfCondition:
         return self.expression.value(arguments).lower() in ('true', '1')
 
 
+class UnlessCondition(IfCondition):
+    def holds(self, arguments: dict[str, str]) -> bool:
+        return not super().holds(arguments)
+
+
+class OpaqueFunction(Action):
+    def perform(self, arguments: dict[str, str]) -> list[Any]:
+        """What launch runs: the function, with a context holding the launch arguments."""
+        context = SimpleNamespace(launch_configurations=arguments)
+        return list(self.kwargs['function'](context, *self.kwargs.get('args', ())))
+
+
+def perform_substitutions(context: Any, substitutions: list[Any]) -> str:
+    return ''.join(s if isinstance(s, str) else s.value(context.launch_configurations) for s in substitutions)
+
+
 def stand_ins() -> dict[str, ModuleType]:
     modules = {name: ModuleType(name) for name in (
         'ament_index_python', 'ament_index_python.packages', 'launch', 'launch.actions', 'launch.conditions',
-        'launch.event_handlers', 'launch.events', 'launch.substitutions', 'launch_ros', 'launch_ros.actions')}
+        'launch.event_handlers', 'launch.events', 'launch.substitutions', 'launch.utilities', 'launch_ros',
+        'launch_ros.actions')}
     modules['ament_index_python.packages'].get_package_share_directory = lambda package: f'/opt/share/{package}'
     modules['launch'].LaunchDescription = Action
     for name in ('DeclareLaunchArgument', 'EmitEvent', 'RegisterEventHandler'):
         setattr(modules['launch.actions'], name, Action)
     modules['launch.actions'].ExecuteProcess = ExecuteProcess
+    modules['launch.actions'].OpaqueFunction = OpaqueFunction
     modules['launch.conditions'].IfCondition = IfCondition
+    modules['launch.conditions'].UnlessCondition = UnlessCondition
+    modules['launch.utilities'].perform_substitutions = perform_substitutions
     modules['launch.event_handlers'].OnProcessExit = Action
     modules['launch.events'].Shutdown = Action
     modules['launch.substitutions'].LaunchConfiguration = LaunchConfiguration
@@ -109,7 +130,7 @@ def test_no_recorder_unless_asked(actions: list[Any], free_run: str) -> None:
 
 def node_parameters(actions: list[Any], executable: str, **arguments: str) -> dict[str, Any]:
     values = {'free_run': 'false', 'mission': 'false', 'namespace': '', 'record': 'false', 'excite': 'false',
-              'survey': 'false', 'robot_parameters': '', **arguments}
+              'survey': 'false', 'robot_parameters': '', 'one_process': 'false', **arguments}
     (node,) = [a for a in actions if type(a) is Action and a.kwargs.get('executable') == executable]
     out: dict[str, Any] = {}
     for entry in node.kwargs['parameters']:
@@ -131,11 +152,42 @@ def test_robot_parameters_reach_every_node_of_the_model(actions: list[Any], exec
 
 def started(actions: list[Any], **arguments: str) -> list[str]:
     """The executables of the Node actions that start with these launch arguments."""
-    values = {'free_run': 'true', 'mission': 'false', 'survey': 'false', 'namespace': '', 'record': 'false',
-              'excite': 'false', 'robot_parameters': '', **arguments}
-    nodes = [a for a in actions if isinstance(a, Action) and 'executable' in a.kwargs]
-    return [n.kwargs['executable'] for n in nodes
-            if 'condition' not in n.kwargs or n.kwargs['condition'].holds(values)]
+    values = launch_arguments(**arguments)
+    nodes = [n for a in actions if 'condition' not in a.kwargs or a.kwargs['condition'].holds(values)
+             for n in (a.perform(values) if isinstance(a, OpaqueFunction) else [a])
+             if isinstance(n, Action) and 'executable' in n.kwargs]
+    return [n.kwargs['executable'] for n in nodes]
+
+
+def launch_arguments(**arguments: str) -> dict[str, str]:
+    return {'free_run': 'true', 'mission': 'false', 'survey': 'false', 'namespace': '', 'record': 'false',
+            'excite': 'false', 'robot_parameters': '', 'one_process': 'false', **arguments}
+
+
+@pytest.mark.parametrize('arguments', [{}, {'free_run': 'false'}, {'survey': 'true'},
+                                       {'survey': 'true', 'free_run': 'false', 'robot_parameters': '/a.yaml:/b.yaml'},
+                                       {'namespace': 'shark', 'mission': 'true'}])
+def test_one_process_starts_the_robot_with_each_nodes_own_parameters(actions: list[Any],
+                                                                     arguments: dict[str, str]) -> None:
+    alone = started(actions, **arguments)
+    together = started(actions, one_process='true', **arguments)
+    robot_nodes = ['sim_node', 'gait_node', 'barycenter_node']
+    assert alone[:3] == robot_nodes
+    assert together == ['robot', *alone[3:]], 'the three as one process, the rest as they were'
+    (opaque,) = [a for a in actions if isinstance(a, OpaqueFunction)]
+    (robot,) = opaque.perform(launch_arguments(one_process='true', **arguments))
+    assert robot.kwargs['namespace'].name == 'namespace'
+    shared, own = robot.kwargs['parameters']
+    assert shared == '/opt/share/shark_sim/config/shark.yaml'
+    sections = yaml.safe_load(Path(own).read_text(encoding='utf-8'))
+    Path(own).unlink()
+    assert set(sections) == {f'/**/{name}' for name in robot_nodes}, 'each node its own section, in any namespace'
+    for name in robot_nodes:
+        # What launch_ros would give the node alone: each substituted value read as YAML.
+        expected = {key: yaml.safe_load(text) if text else '' for key, text in
+                    node_parameters(actions, name, **launch_arguments(**arguments)).items()}
+        assert sections[f'/**/{name}']['ros__parameters'] == expected, name
+    assert 'use_sim_time' not in sections['/**/sim_node']['ros__parameters']
 
 
 def test_survey_starts_the_autopilot_arms_the_command_timeout_and_locksteps_on_the_autopilot(

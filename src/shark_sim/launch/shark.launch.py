@@ -1,7 +1,7 @@
 """The emulated shark on ROS 2 Jazzy: simulator, gait and barycenter nodes.
 
     ros2 launch shark_sim shark.launch.py [free_run:=true] [mission:=true | survey:=true] [excite:=true]
-        [record:=true] [namespace:=shark] [robot_parameters:=BASE.yaml:OVERLAY.yaml]
+        [record:=true] [namespace:=shark] [robot_parameters:=BASE.yaml:OVERLAY.yaml] [one_process:=true]
 
 The same parameter file as shark-launch (config/shark.yaml). free_run lets the
 simulator run as fast as it can, in lockstep with the gait node's setpoints, and
@@ -12,21 +12,51 @@ autopilot and the lawnmower survey (with the firmware's 2 s command timeout arme
 when free-running the simulator and the controllers in lockstep with the autopilot's
 ticks too) and shuts the launch down when the survey has printed its figures. robot_parameters is the nodes' robot
 parameter files, ':'-separated: a base, then overlays merged over it (empty: the
-packaged set).
+packaged set). one_process runs sim_node, gait_node and barycenter_node as one
+process (the robot executable, one executor), each with the parameters it would have
+alone, as shark-launch --one-process does.
 """
 
+import tempfile
 from pathlib import Path
+from typing import Any
 
+import yaml
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, EmitEvent, ExecuteProcess, RegisterEventHandler
-from launch.conditions import IfCondition
+from launch.actions import DeclareLaunchArgument, EmitEvent, ExecuteProcess, OpaqueFunction, RegisterEventHandler
+from launch.conditions import IfCondition, UnlessCondition
 from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration, PythonExpression
+from launch.utilities import perform_substitutions
 from launch_ros.actions import Node
 
 from shark_control.autopilot import UPDATE_RATE
+
+ROBOT_NODES = (('shark_sim', 'sim_node'), ('shark_control', 'gait_node'), ('shark_control', 'barycenter_node'))
+
+
+def _robot_process(context: Any, params: str, own: dict[str, list[dict[str, Any]]]) -> list[Node]:
+    """The robot's nodes as one process: each node's own parameters in its section of a file.
+
+    A parameter given to the process reaches all three (sim_node's real_time, the
+    controllers' use_sim_time must not), a '/**/<node>' section only its node, in any
+    namespace. Values are read as YAML, as launch_ros reads substituted parameters.
+    """
+    sections = {}
+    for name, entries in own.items():
+        values = {}
+        for entry in entries:
+            for key, value in entry.items():
+                text = value if isinstance(value, str) else perform_substitutions(context, [value])
+                values[key] = yaml.safe_load(text) if text else ''
+        sections[f'/**/{name}'] = {'ros__parameters': values}
+    with tempfile.NamedTemporaryFile('w', prefix='shark_robot_', suffix='.yaml', delete=False,
+                                     encoding='utf-8') as file:
+        yaml.safe_dump(sections, file)
+    return [Node(package='shark_sim', executable='robot', namespace=LaunchConfiguration('namespace'),
+                 output='screen', parameters=[params, file.name])]
 
 
 def generate_launch_description() -> LaunchDescription:
@@ -47,8 +77,18 @@ def generate_launch_description() -> LaunchDescription:
     # at each of its ticks and the controllers' frames wait for the ticks before them.
     autopilot_lockstep = {'lockstep_autopilot_rate': PythonExpression(
         [f"{UPDATE_RATE} if '", survey, "' == 'true' and '", free_run, "' == 'true' else 0.0"])}
+    # Each robot node's parameters beside the shared file, whether it runs alone or in the robot's one process.
+    own = {'sim_node': [robot, {'real_time': PythonExpression(["'", free_run, "' != 'true'"]),
+                                'lockstep': PythonExpression(["'", free_run, "' == 'true'"]),
+                                'command_timeout': PythonExpression(["2.0 if '", survey, "' == 'true' else 0.0"])},
+                        autopilot_lockstep],
+           'gait_node': [sim_time, robot, autopilot_lockstep],
+           'barycenter_node': [sim_time, robot, autopilot_lockstep]}
+    one_process = LaunchConfiguration('one_process')
     return LaunchDescription([
         DeclareLaunchArgument('free_run', default_value='false', description='simulate as fast as possible'),
+        DeclareLaunchArgument('one_process', default_value='false',
+                              description='run sim_node, gait_node and barycenter_node as one process'),
         DeclareLaunchArgument('mission', default_value='false', description='run the default mission'),
         DeclareLaunchArgument('survey', default_value='false',
                               description='fly the lawnmower survey with the autopilot'),
@@ -57,16 +97,10 @@ def generate_launch_description() -> LaunchDescription:
                               description='with mission:=true, the excitation mission for shark-identify'),
         DeclareLaunchArgument('robot_parameters', default_value='',
                               description="robot parameter files, ':'-separated: a base, then overlays"),
-        Node(package='shark_sim', executable='sim_node', namespace=namespace, output='screen',
-             parameters=[params, robot, {'real_time': PythonExpression(["'", free_run, "' != 'true'"]),
-                                         'lockstep': PythonExpression(["'", free_run, "' == 'true'"]),
-                                         'command_timeout': PythonExpression(
-                                             ["2.0 if '", survey, "' == 'true' else 0.0"])},
-                         autopilot_lockstep]),
-        Node(package='shark_control', executable='gait_node', namespace=namespace, output='screen',
-             parameters=[params, sim_time, robot, autopilot_lockstep]),
-        Node(package='shark_control', executable='barycenter_node', namespace=namespace, output='screen',
-             parameters=[params, sim_time, robot, autopilot_lockstep]),
+        *[Node(package=package, executable=name, namespace=namespace, output='screen',
+               parameters=[params, *own[name]], condition=UnlessCondition(one_process))
+          for package, name in ROBOT_NODES],
+        OpaqueFunction(function=_robot_process, args=[params, own], condition=IfCondition(one_process)),
         mission,
         Node(package='shark_control', executable='autopilot_node', namespace=namespace, output='screen',
              parameters=[sim_time, robot, {'lockstep': PythonExpression(["'", free_run, "' == 'true'"])}],
