@@ -78,6 +78,21 @@ def test_spin_with_an_executor_spins_its_other_nodes_too(ros_init: Callable[...,
     asker.destroy_node()
 
 
+def test_spin_once_with_an_executor_adds_the_node_for_that_call_only(ros_init: Callable[..., None]) -> None:
+    ros_init()
+    answerer, asker = Answerer(), Asker()
+    executor = SingleThreadedExecutor()
+    executor.add_node(answerer)
+    deadline = time.monotonic() + 20.0
+    while len(asker.answers) < 2 and time.monotonic() < deadline:
+        ros.spin_once(asker, executor=executor, timeout_sec=0.05)
+    assert asker.answers[:2] == [1001, 1002], "the executor's own node answered within the same calls"
+    assert executor.get_nodes() == [answerer], 'as rclpy.spin_once: the node is removed again'
+    executor.shutdown()
+    asker.destroy_node()
+    answerer.destroy_node()
+
+
 def test_run_nodes_builds_in_order_and_destroys_last_to_first(dds_env: dict[str, str]) -> None:
     events: list[str] = []
 

@@ -882,8 +882,11 @@ class SingleThreadedExecutor:
 def spin_once(node: Node, *, executor: SingleThreadedExecutor | None = None, timeout_sec: float | None = None) -> None:
     """Wait for work (bounded) and do what is ready: samples, requests and replies, then due timers."""
     if executor is not None:
-        executor.add_node(node)
-        executor.spin_once(timeout_sec)
+        executor.add_node(node)  # for this call only, as rclpy.spin_once does
+        try:
+            executor.spin_once(timeout_sec)
+        finally:
+            executor.remove_node(node)
         return
     with GATE.callbacks():
         _spin_nodes_once((node,), timeout_sec)
