@@ -79,11 +79,12 @@ def parse_ros_arguments(argv: list[str]) -> RosArguments:
             i += 1
             if arg in ('-p', '--param'):
                 name, text = _assignment(value, arg)
+                parsed = yaml.safe_load(text) if text else ''
                 node, _, scoped = name.partition(':')
                 # As rcl's lexer: a name token and a colon before the parameter's name make a node prefix.
-                rule = ParameterRule(scoped, yaml.safe_load(text) if text else '', node) if scoped and \
-                    _NAME_TOKEN.match(node) else ParameterRule(name, yaml.safe_load(text) if text else '')
-                out.parameter_sources.append(rule)
+                prefixed = bool(scoped) and _NAME_TOKEN.match(node) is not None
+                out.parameter_sources.append(ParameterRule(scoped, parsed, node) if prefixed
+                                             else ParameterRule(name, parsed))
             elif arg == '--params-file':
                 out.parameter_sources.append(Path(value))
             elif arg == '--log-level':
