@@ -8,7 +8,7 @@ from collections.abc import Callable
 
 import pytest
 
-from shark_backend import Node, request_stop, ros
+from shark_backend import Node, request_stop, ros, run_nodes
 
 
 def test_sigint_inside_a_callback_waits_for_it_to_finish(ros_init: Callable[..., None]) -> None:
@@ -66,4 +66,24 @@ def test_request_stop_ends_spin_after_the_callback_with_the_context_valid(ros_in
     node.get_logger().info('still able to log while being destroyed')
     node.destroy_node()
     ros.try_shutdown()
+    assert not ros.ok()
+
+
+def test_sigint_while_a_node_is_built_waits_for_it_then_ends_cleanly(dds_env: dict[str, str]) -> None:
+    steps: list[str] = []
+
+    class Slow(Node):
+        def __init__(self) -> None:
+            super().__init__('slow_to_build')
+            os.kill(os.getpid(), signal.SIGINT)  # as Ctrl-C while a kernel compiles in the constructor
+            steps.extend('work' for _ in range(1000))
+            steps.append('built')
+
+        def destroy_node(self) -> None:
+            steps.append(f'destroyed ok={ros.ok()}')
+            super().destroy_node()
+
+    assert run_nodes([Slow], ['test', '--ros-args']) == 0
+    assert steps[-2:] == ['built', 'destroyed ok=True'], 'built to the end, then destroyed with the context valid'
+    assert len(steps) == 1002
     assert not ros.ok()

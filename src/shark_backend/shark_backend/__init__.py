@@ -19,7 +19,7 @@ import os
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from shark_backend.interrupts import request_stop
+from shark_backend.interrupts import GATE, request_stop
 
 if os.environ.get('SHARK_BACKEND', '') != 'dds':
     try:
@@ -93,14 +93,17 @@ def run_nodes(factories: Sequence[Callable[[], Any]], args: list[str] | None = N
 
     Each node reads its own section of a ``--params-file`` (and every ``-p`` rule), as it
     would in a process of its own; a request_stop() from any of them ends them all. The
-    nodes are destroyed last to first.
+    nodes are destroyed last to first. Ctrl-C while they are built (a kernel compiling on a
+    cold cache) is held until they are, as during a callback, and then ends the process
+    cleanly: cut short inside numba's compiler it would fail the compile instead.
     """
     ros.init(args=args)
     nodes: list[Any] = []
     executor = None
     try:
-        for factory in factories:
-            nodes.append(factory())
+        with GATE.callbacks():
+            for factory in factories:
+                nodes.append(factory())
         executor = SingleThreadedExecutor()
         for node in nodes[1:]:
             executor.add_node(node)
