@@ -849,17 +849,17 @@ class SingleThreadedExecutor:
     """
 
     def __init__(self, *, context: Any = None) -> None:
-        self._nodes: list[Node] = []
+        self._nodes: tuple[Node, ...] = ()  # rebuilt on add and remove, not in every spin
 
     def add_node(self, node: Node) -> bool:
         """Spin ``node`` too; False if it was already added."""
-        if any(node is n for n in self._nodes):
+        if node in self._nodes:  # nodes compare by identity
             return False
-        self._nodes.append(node)
+        self._nodes = (*self._nodes, node)
         return True
 
     def remove_node(self, node: Node) -> None:
-        self._nodes = [n for n in self._nodes if n is not node]
+        self._nodes = tuple(n for n in self._nodes if n is not node)
 
     def get_nodes(self) -> list[Node]:
         return list(self._nodes)
@@ -867,15 +867,15 @@ class SingleThreadedExecutor:
     def spin_once(self, timeout_sec: float | None = None) -> None:
         """Wait for work (bounded) and do what is ready, for every node added."""
         with GATE.callbacks():
-            _spin_nodes_once(tuple(self._nodes), timeout_sec)
+            _spin_nodes_once(self._nodes, timeout_sec)
 
     def spin(self) -> None:
         """Process the nodes' work until interrupted, asked to stop, or the context shuts down."""
-        GATE.spin(lambda: _spin_nodes_once(tuple(self._nodes), None))
+        GATE.spin(lambda: _spin_nodes_once(self._nodes, None))
 
     def shutdown(self, timeout_sec: float | None = None) -> bool:
         """Stop spinning the nodes (they stay alive, as in rclpy)."""
-        self._nodes.clear()
+        self._nodes = ()
         return True
 
 
