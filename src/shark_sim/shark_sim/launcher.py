@@ -60,7 +60,7 @@ SURVEY = NodeProcess('survey_node', 'shark_sim.survey_node')
 SURVEY_SIM = NodeProcess('sim_node', 'shark_sim.sim_node', ('-p', 'command_timeout:=2.0'))
 # The emulated robot as one process: the simulator and the controllers that answer its every frame.
 ROBOT = NodeProcess('robot', 'shark_sim.robot')
-ROBOT_MEMBERS = ('sim_node', 'gait_node', 'barycenter_node')
+ROBOT_MEMBERS = tuple(node.name for node in NODES)
 RECORDER = 'recorder_node'
 RECORDER_HEAD_START_S = 2.0  # its start-up, imports included, before the graph appears
 
@@ -137,10 +137,11 @@ def graph_commands(nodes: Sequence[NodeProcess], params_file: Path, free_run: bo
     members = [node for node in nodes if node.name in ROBOT_MEMBERS]
     if not one_process or not members:
         return commands
-    robot = (ROBOT.name, [*node_command(ROBOT, params_file, False), *scoped_rules(members, free_run)])
     at = next(i for i, (name, _) in enumerate(commands) if name in ROBOT_MEMBERS)
-    return [*[c for c in commands[:at] if c[0] not in ROBOT_MEMBERS], robot,
-            *[c for c in commands[at:] if c[0] not in ROBOT_MEMBERS]]
+    others = [command for command in commands if command[0] not in ROBOT_MEMBERS]
+    # Everything before the first member is another node, so ``at`` is its place among the others too.
+    others.insert(at, (ROBOT.name, [*node_command(ROBOT, params_file, False), *scoped_rules(members, free_run)]))
+    return others
 
 
 def _relay(name: str, stream: IO[str], sink: IO[str]) -> None:
