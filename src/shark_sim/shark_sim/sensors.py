@@ -30,8 +30,12 @@ EARTH_FIELD_NED = np.array([24e-6, 0.0, 41.6e-6])
 BEAM_RINGS = 4  # rings of rays sampling the echo sounder's beam (:func:`beam_rays`)
 
 
-def _quantize(value: FloatArray, step: float) -> FloatArray:
-    return np.round(value / step) * step if step > 0.0 else value
+def _quantized(value: float, step: float) -> float:
+    """``value`` to the nearest multiple of ``step`` (ties to even, as numpy rounds); as it is for step <= 0.
+
+    On a Python float: numpy's round and clip on one number took 8 us each, a sample's cost.
+    """
+    return float(round(value / step) * step) if step > 0.0 and math.isfinite(value) else value
 
 
 @dataclass(frozen=True)
@@ -100,6 +104,8 @@ class SensorSuite:
         self._gyro_bias = self._rng.normal(0.0, imu.gyro_bias, 3)
         self._depth_bias = float(self._rng.normal(0.0, params.depth_sensor.bias))
         self._beam = beam_rays(params.altimeter.beam_width)
+        self._depth_point = np.array([params.depth_sensor.x, 0.0, params.depth_sensor.z])  # body FRD, m
+        self._sonar_point = np.array([params.altimeter.x, 0.0, params.altimeter.z])
         bandwidth, dt = imu.rate / 2.0, 1.0 / imu.rate
         self._imu_constants = np.array([
             imu.accel_bias_random_walk * math.sqrt(dt), imu.gyro_bias_random_walk * math.sqrt(dt),
@@ -139,10 +145,10 @@ class SensorSuite:
         """Absolute pressure at the depth sensor, Pa (surface pressure above the water)."""
         sensor = self._p.depth_sensor
         env = self._p.environment
-        depth = max(self._point_depth(x, np.array([sensor.x, 0.0, sensor.z])), 0.0)
+        depth = max(self._point_depth(x, self._depth_point), 0.0)
         value = env.surface_pressure + env.rho * env.g * depth + self._depth_bias
         value += float(self._rng.normal(0.0, sensor.noise))
-        return float(np.clip(_quantize(np.array(value), sensor.resolution), 0.0, sensor.range_max))
+        return min(max(_quantized(value, sensor.resolution), 0.0), sensor.range_max)
 
     def depth_from_pressure(self, pressure: float) -> float:
         """Depth (m, positive down) the robot's firmware derives from a pressure (Pa)."""
@@ -162,7 +168,7 @@ class SensorSuite:
         if self._rng.random() < sonar.dropout_probability:
             return math.inf
         rot = R_zyx(x[3], x[4], x[5])
-        transducer = x[:3] + rot @ np.array([sonar.x, 0.0, sonar.z])
+        transducer = x[:3] + rot @ self._sonar_point
         if isinstance(seabed, HeightMap):
             if transducer[2] < 0.0:
                 return math.inf
@@ -181,7 +187,7 @@ class SensorSuite:
             return math.inf
         if distance < sonar.range_min:
             return -math.inf
-        return float(_quantize(np.array(distance), sonar.resolution))
+        return _quantized(distance, sonar.resolution)
 
 
 def beam_rays(beam_width: float) -> FloatArray:
