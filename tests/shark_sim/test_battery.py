@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from shark_description.parameters import SharkParameters
-from shark_sim.battery import N_SERVOS, LipoPack, electrical_power, tail_joint_torques
+from shark_sim.battery import N_SERVOS, LipoPack, TailLoad, electrical_power, supply_power, tail_joint_torques
 
 
 def test_a_full_and_an_empty_pack_rest_at_the_curve_ends(params: SharkParameters) -> None:
@@ -85,3 +85,19 @@ def test_power_adds_up_its_loads(params: SharkParameters) -> None:
     working = electrical_power(electrical, np.array([1.0, -0.5, 0.2]), np.array([2.0, 1.0, -1.0]), stepper_moving=True)
     assert working == pytest.approx(electrical.base_load + N_SERVOS * electrical.servo_idle
                                     + 2.7 / electrical.servo_efficiency + electrical.stepper_moving)
+
+
+def test_the_frames_tail_load_is_the_torques_times_the_mean_rates(params: SharkParameters) -> None:
+    frame = 0.02
+    load = TailLoad(params, params.tail.link_length, frame)
+    angles_before, rates_before = np.zeros(3), np.zeros(3)
+    for k in range(1, 40):  # a beat sampled at the frame's ends, from rest
+        angles = 0.4 * np.sin(2 * np.pi * 1.2 * k * frame + np.array([0.0, 0.5, 1.0]))
+        rates = (angles - angles_before) / frame
+        kin = np.concatenate([angles, rates, (rates - rates_before) / frame])
+        shaft = float(np.abs(tail_joint_torques(params, params.tail.link_length, kin) * rates).sum())
+        assert load.shaft_power(angles) == shaft, f'frame {k}: the same numbers as numpy gives'
+        np.testing.assert_array_equal(load.kinematics, kin)
+        angles_before, rates_before = angles, rates
+    assert supply_power(params.electrical, shaft, stepper_moving=True) == electrical_power(
+        params.electrical, tail_joint_torques(params, params.tail.link_length, kin), rates, stepper_moving=True)

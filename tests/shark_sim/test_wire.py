@@ -5,12 +5,15 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import pytest
 
 from shark_description.parameters import SharkParameters
 from shark_description.urdf import default_urdf_file
+from shark_sim.frames import R_enu_flu
 from shark_sim.joint_tree import JointTree, read_joints
 from shark_sim.outputs import Clock, Odometry, SensorMessages
 from shark_sim.sensors import ImuSample, SensorSuite
+from shark_sim.wire import Template
 from shark_types import typestore
 
 STORE = typestore()
@@ -33,6 +36,14 @@ def _quaternion(q: Any) -> Any:
 
 def _point(v: Any) -> Any:
     return T['geometry_msgs/msg/Point'](x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def _rotation(q: Any) -> np.ndarray:
+    """The rotation matrix of unit quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def _cdr(msg: Any) -> bytes:
@@ -86,16 +97,19 @@ def test_joints_tf_odometry_clock() -> None:
         header=_header(''), name=list(names), position=positions, velocity=rates, effort=np.zeros(0)))
     x = np.array([1.0, 2.0, 3.0, 0.1, -0.2, 0.3, 1.0, 0.1, -0.1, 0.01, 0.02, 0.03])
     odometry = Odometry()
-    position, quaternion = odometry.pose(x)
+    numbers = odometry.numbers(x)
+    position, quaternion = numbers[0:3], numbers[3:7]
+    np.testing.assert_array_equal(position, [2.0, 1.0, -3.0])
+    np.testing.assert_allclose(_rotation(quaternion), R_enu_flu(0.1, -0.2, 0.3), rtol=0, atol=1e-15)
     twist = T['geometry_msgs/msg/TwistWithCovariance'](twist=T['geometry_msgs/msg/Twist'](
         linear=_vector([1.0, -0.1, 0.1]), angular=_vector([0.01, -0.02, -0.03])), covariance=np.zeros(36))
-    assert odometry.message(NS, x, position, quaternion) == _cdr(T['nav_msgs/msg/Odometry'](
+    assert odometry.message(NS, numbers) == _cdr(T['nav_msgs/msg/Odometry'](
         header=_header('odom'), child_frame_id='base_link', pose=T['geometry_msgs/msg/PoseWithCovariance'](
             pose=T['geometry_msgs/msg/Pose'](position=_point(position), orientation=_quaternion(quaternion)),
             covariance=np.zeros(36)), twist=twist))
     joints = read_joints(default_urdf_file())
     moving = [j for j in joints if j.kind != 'fixed']
-    tf = tree.tf(NS, position, quaternion, positions)
+    tf = tree.tf(NS, numbers[0:7], positions)
     decoded = STORE.deserialize_cdr(tf, 'tf2_msgs/msg/TFMessage')
     assert [(t.header.frame_id, t.child_frame_id) for t in decoded.transforms] == [
         ('odom', 'base_link'), *((j.parent, j.child) for j in moving)]
@@ -110,3 +124,21 @@ def test_joints_tf_odometry_clock() -> None:
         transforms=[_transform(j.parent, j.child, j.xyz, j.quaternion) for j in fixed]))
     assert Clock().message(NS) == _cdr(T['rosgraph_msgs/msg/Clock'](
         clock=T['builtin_interfaces/msg/Time'](sec=12, nanosec=345_678_901)))
+
+
+def test_writers_store_each_type_where_the_message_has_it() -> None:
+    template = Template('sensor_msgs/msg/BatteryState',
+                        {'header.frame_id': 'battery', 'cell_voltage': np.zeros(3, np.float32)})
+    floats = template.writer(['voltage', 'current', 'cell_voltage'])
+    status = template.writer(['power_supply_status', 'power_supply_technology'])
+    floats(np.array([16.8, -2.5, 4.1, 4.2, 4.3]))  # doubles in, float32 fields: numpy's rounding
+    status([2, 3])
+    message = STORE.deserialize_cdr(template.payload(), 'sensor_msgs/msg/BatteryState')
+    assert message.voltage == np.float32(16.8)
+    assert message.current == np.float32(-2.5)
+    assert message.cell_voltage.tolist() == np.array([4.1, 4.2, 4.3], dtype=np.float32).tolist()
+    assert (message.power_supply_status, message.power_supply_technology) == (2, 3)
+    assert message.header.frame_id == 'battery', 'the fields not written stay'
+    assert message.percentage == 0.0, 'the fields not written stay'
+    with pytest.raises(ValueError, match='5 values expected, got 4'):
+        floats(np.zeros(4))

@@ -174,7 +174,7 @@ def write_bag(folder: Path, params: SharkParameters, legs: Sequence[Leg], *, see
         imu, _ = sensor_messages.imu(ns, sensors.imu(x[k], nu_dot[k]))
         add('/imu/data', t[k], imu, params.imu.latency)
         if k % every[ODOM_RATE] == 0:
-            add('/odom', t[k], odometry.message(ns, x[k], *odometry.pose(x[k])))
+            add('/odom', t[k], odometry.message(ns, odometry.numbers(x[k])))
         if k % every[params.depth_sensor.rate] == 0:
             pressure = sensors.pressure(x[k])
             fluid, _ = sensor_messages.depth(ns, pressure, sensors.depth_from_pressure(pressure))

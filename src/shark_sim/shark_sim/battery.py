@@ -150,6 +150,60 @@ def _torques(link_mass: FloatArray, added_mass: FloatArray, joint1_x: float, len
 
 def electrical_power(electrical: Electrical, torques: FloatArray, rates: FloatArray, stepper_moving: bool) -> float:
     """Power drawn from the battery, W: base load, servos (tail ``torques`` x ``rates``), stepper."""
-    shaft = float(np.abs(torques * rates).sum())
+    return supply_power(electrical, float(np.abs(torques * rates).sum()), stepper_moving)
+
+
+def supply_power(electrical: Electrical, shaft: float, stepper_moving: bool) -> float:
+    """Power drawn from the battery, W, with the tail servos delivering ``shaft`` W at their shafts."""
     stepper = electrical.stepper_moving if stepper_moving else electrical.stepper_holding
     return electrical.base_load + N_SERVOS * electrical.servo_idle + shaft / electrical.servo_efficiency + stepper
+
+
+class TailLoad:
+    """The tail servos' shaft power over each firmware frame, from the joints' angles at the frame's ends.
+
+    The joints' mean rate and acceleration over a frame come from their angles, as
+    the firmware would see them: the servo model's own rate and acceleration jump at
+    the very step a new setpoint takes over, which is where the frame samples.
+
+    Args:
+        params: The robot's parameter set (the links' masses and added masses).
+        link_length: Each tail link's length, m.
+        frame: The firmware's frame, s.
+
+    """
+
+    def __init__(self, params: SharkParameters, link_length: float, frame: float) -> None:
+        tail = params.tail
+        self._link_mass = np.array(tail.link_mass, dtype=np.float64)
+        self._added_mass = np.array(tail.link_added_mass, dtype=np.float64)
+        self._joint1_x = float(tail.joint1_x)
+        self._length = float(link_length)
+        self.frame = frame
+        # Angles (rad), mean rates (rad/s) and accelerations (rad/s^2) of the frame that ended last.
+        self.kinematics = np.zeros(9)
+
+    def shaft_power(self, angles: FloatArray) -> float:
+        """Shaft power (W) of the frame that ends with the joints at ``angles`` (3,), rad: sum |tau omega|."""
+        return float(_frame_shaft_power(self._link_mass, self._added_mass, self._joint1_x, self._length,
+                                        np.ascontiguousarray(angles, dtype=np.float64), self.frame, self.kinematics))
+
+
+@njit(cache=True, nogil=True)
+def _frame_shaft_power(link_mass: FloatArray, added_mass: FloatArray, joint1_x: float, length: float,
+                       angles: FloatArray, frame: float, kin: FloatArray) -> float:
+    """TailLoad.shaft_power, compiled: ``kin`` (9,) holds the last frame's kinematics and takes this one's.
+
+    The same operations as tail_joint_torques and electrical_power on the kinematics
+    that numpy would build (the sum of three in numpy's order, left to right).
+    """
+    for j in range(3):
+        rate = (angles[j] - kin[j]) / frame
+        kin[6 + j] = (rate - kin[3 + j]) / frame
+        kin[3 + j] = rate
+        kin[j] = angles[j]
+    torques = _torques(link_mass, added_mass, joint1_x, length, kin)
+    shaft = 0.0
+    for j in range(3):
+        shaft += abs(torques[j] * kin[3 + j])
+    return shaft

@@ -147,7 +147,7 @@ def fly(params: SharkParameters, autopilot: Autopilot, schedule: Sequence[tuple[
         if k == n:
             break
         # Sensors sample the state at t and report after their latency.
-        sample = sensors.imu(x, vehicle.nu_dot(*servo.vehicle_inputs(bank), weight.position_m(config)))
+        sample = sensors.imu(x, vehicle.nu_dot(bank, weight.position_m(config)))
 
         def attitude(sample: ImuSample = sample, t: float = t) -> None:
             phi, theta, psi = euler_from_quaternion(*(float(v) for v in sample.orientation))

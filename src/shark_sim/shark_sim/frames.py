@@ -80,6 +80,22 @@ def quaternion_from_matrix(rot: FloatArray) -> FloatArray:
     return q
 
 
+ODOMETRY_NUMBERS = 13  # odometry_numbers' length
+
+
+@_jit
+def odometry_numbers(x: FloatArray) -> FloatArray:
+    """Ground truth of state ``x`` (12,) in ROS frames, (13,): the ENU position (m), the ENU<-FLU quaternion
+    (x, y, z, w), then the FLU linear (m/s) and angular (rad/s) velocities: nav_msgs/Odometry's numbers in
+    its order, in one compiled call (the simulator's ground truth at 50 Hz)."""
+    out = np.empty(ODOMETRY_NUMBERS)
+    out[0:3] = ned_to_enu(x[0:3])
+    out[3:7] = quaternion_from_matrix(R_enu_flu(x[3], x[4], x[5]))
+    out[7:10] = frd_to_flu(x[6:9])
+    out[10:13] = frd_to_flu(x[9:12])
+    return out
+
+
 @_jit
 def quaternion_multiply(a: FloatArray, b: FloatArray) -> FloatArray:
     """Hamilton product a b of quaternions (x, y, z, w): rotation b, then a."""

@@ -66,11 +66,25 @@ def read_joints(path: Path) -> list[UrdfJoint]:
 
 
 @njit(cache=True, nogil=True, error_model='numpy')
-def _revolute_rotations(values: FloatArray, slots: NDArray[np.intp], origins: FloatArray, axes: FloatArray,
-                        angles: FloatArray) -> None:
-    """Each revolute joint's rotation, its origin's then the angle about its axis, into its slot of ``values``."""
-    for k in range(slots.shape[0]):
-        values[slots[k]:slots[k] + 4] = quaternion_multiply(origins[k], axis_angle_quaternion(axes[k], angles[k]))
+def _moving_transforms(values: FloatArray, base: FloatArray, angles: FloatArray, revolute_slots: NDArray[np.intp],
+                       revolute_index: NDArray[np.intp], origins: FloatArray, axes: FloatArray,
+                       prismatic_slots: NDArray[np.intp], prismatic_index: NDArray[np.intp], origin_xyz: FloatArray,
+                       directions: FloatArray) -> None:
+    """/tf's changing numbers into ``values``: odom -> base_link from ``base`` (7,), then each moving joint.
+
+    A revolute joint's rotation is its origin's, then its angle about its axis; a prismatic
+    joint's translation is its origin's plus its position along its axis in the parent
+    (``directions``). ``angles`` holds the joints' positions by index (rad or m).
+    """
+    for i in range(7):
+        values[i] = base[i]
+    for k in range(prismatic_slots.shape[0]):
+        q = angles[prismatic_index[k]]
+        for i in range(3):
+            values[prismatic_slots[k] + i] = origin_xyz[k, i] + directions[k, i] * q
+    for k in range(revolute_slots.shape[0]):
+        values[revolute_slots[k]:revolute_slots[k] + 4] = quaternion_multiply(
+            origins[k], axis_angle_quaternion(axes[k], angles[revolute_index[k]]))
 
 
 def _transforms(count: int) -> list[str]:
@@ -101,20 +115,25 @@ class JointTree:
             *_paths(f'{t}.transform.translation', _XYZ), *_paths(f'{t}.transform.rotation', _XYZW))])
         # /tf's numbers in the writer's order: odom -> base_link's translation and rotation, then each moving
         # joint's. What never moves (a revolute joint's translation, a prismatic one's rotation) is set here once;
-        # the revolute rotations are one compiled call per message (50 Hz on every sim second).
+        # the rest is one compiled call per message (50 Hz on every sim second).
         self._tf_numbers = np.zeros(7 * len(frames))
-        revolute = [(k, j) for k, j in enumerate(self._moving) if j.kind != 'prismatic']
-        self._prismatic = [(7 * (k + 1), j, self._index.get(j.name)) for k, j in enumerate(self._moving)
-                           if j.kind == 'prismatic']
         for k, joint in enumerate(self._moving):
             start = 7 * (k + 1)
             self._tf_numbers[start:start + 3] = joint.xyz
             self._tf_numbers[start + 3:start + 7] = self._origins[joint.name]
+        revolute = [(k, j) for k, j in enumerate(self._moving) if j.kind != 'prismatic']
+        prismatic = [(k, j) for k, j in enumerate(self._moving) if j.kind == 'prismatic']
+        # Where each moving joint's position is in the positions given (the last, always 0.0, for a name not
+        # reported), and its slot in /tf's numbers: its rotation's for a revolute one, its translation's else.
         self._revolute_slots = np.array([7 * (k + 1) + 3 for k, _ in revolute], dtype=np.intp)
+        self._revolute_index = np.array([self._index.get(j.name, len(names)) for _, j in revolute], dtype=np.intp)
         self._revolute_origins = np.array([self._origins[j.name] for _, j in revolute]).reshape(-1, 4)
         self._revolute_axes = np.array([j.axis for _, j in revolute], dtype=np.float64).reshape(-1, 3)
-        # Where each revolute joint's angle is in the positions (the last, always 0.0, for a name not reported).
-        self._revolute_index = np.array([self._index.get(j.name, len(names)) for _, j in revolute], dtype=np.intp)
+        self._prismatic_slots = np.array([7 * (k + 1) for k, _ in prismatic], dtype=np.intp)
+        self._prismatic_index = np.array([self._index.get(j.name, len(names)) for _, j in prismatic], dtype=np.intp)
+        self._prismatic_xyz = np.array([j.xyz for _, j in prismatic], dtype=np.float64).reshape(-1, 3)
+        self._prismatic_directions = np.array([j.rotation @ j.axis for _, j in prismatic],
+                                              dtype=np.float64).reshape(-1, 3)
         self._angles = np.zeros(len(names) + 1)
 
     @staticmethod
@@ -128,19 +147,15 @@ class JointTree:
         self._state_values(np.concatenate([positions, rates]))
         return self._states.payload()
 
-    def tf(self, ns: int, base_xyz: FloatArray, base_quaternion: FloatArray, positions: FloatArray) -> bytes:
-        """/tf: odom -> base_link, then each moving joint at its position (absent names: 0)."""
-        values = self._tf_numbers
-        values[0:3] = base_xyz
-        values[3:7] = base_quaternion
-        for start, joint, index in self._prismatic:
-            q = float(positions[index]) if index is not None else 0.0
-            values[start:start + 3] = joint.xyz + joint.rotation @ (joint.axis * q)
+    def tf(self, ns: int, base: FloatArray, positions: FloatArray) -> bytes:
+        """/tf: odom -> base_link at ``base`` (7,), the ENU position (m) and the ENU<-FLU quaternion (x, y, z, w)
+        (odometry's first seven numbers), then each moving joint at its position (absent names: 0)."""
         self._angles[:-1] = positions
-        _revolute_rotations(values, self._revolute_slots, self._revolute_origins, self._revolute_axes,
-                            self._angles[self._revolute_index])
+        _moving_transforms(self._tf_numbers, base, self._angles, self._revolute_slots, self._revolute_index,
+                           self._revolute_origins, self._revolute_axes, self._prismatic_slots, self._prismatic_index,
+                           self._prismatic_xyz, self._prismatic_directions)
         self._tf.stamp(ns)
-        self._tf_values(values)
+        self._tf_values(self._tf_numbers)
         return self._tf.payload()
 
     def tf_static(self, ns: int) -> bytes:

@@ -13,12 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from shark_description.parameters import SharkParameters
-from shark_sim.frames import (
-    R_enu_flu,
-    frd_to_flu,
-    ned_to_enu,
-    quaternion_from_matrix,
-)
+from shark_sim.frames import odometry_numbers
 from shark_sim.sensors import ImuSample, SensorSuite
 from shark_sim.wire import Template
 
@@ -91,14 +86,15 @@ class Odometry:
                                           *_paths('twist.twist.linear', _XYZ), *_paths('twist.twist.angular', _XYZ)])
 
     @staticmethod
-    def pose(x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """ENU position and ENU<-FLU quaternion of state ``x`` (12,)."""
-        return ned_to_enu(x[:3]), quaternion_from_matrix(R_enu_flu(x[3], x[4], x[5]))
+    def numbers(x: FloatArray) -> FloatArray:
+        """Odometry's numbers (13,) of state ``x`` (12,): ENU position (m), ENU<-FLU quaternion (x, y, z, w),
+        FLU linear (m/s) and angular (rad/s) velocity; /tf's odom -> base_link is the first seven."""
+        return odometry_numbers(x)
 
-    def message(self, ns: int, x: FloatArray, position: FloatArray, quaternion: FloatArray) -> bytes:
-        """Odometry of state ``x`` with its pose from :meth:`pose`."""
+    def message(self, ns: int, numbers: FloatArray) -> bytes:
+        """Odometry of the state whose :meth:`numbers` these are."""
         self._odom.stamp(ns)
-        self._values(np.concatenate([position, quaternion, frd_to_flu(x[6:9]), frd_to_flu(x[9:12])]))
+        self._values(numbers)
         return self._odom.payload()
 
 

@@ -92,13 +92,6 @@ def vehicle_inputs_into(bank: FloatArray, kin: FloatArray, fins: FloatArray) -> 
         fins[j] = bank[FINS.start + j, S_ANGLE]
 
 
-def vehicle_inputs(bank: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """:func:`vehicle_inputs_into` into new arrays: the tail kinematics (9,) and the fin angles (2,)."""
-    kin, fins = np.empty(3 * (TAIL.stop - TAIL.start)), np.empty(FINS.stop - FINS.start)
-    vehicle_inputs_into(bank, kin, fins)
-    return kin, fins
-
-
 @_kernel
 def servo_step_into(bank: FloatArray, lim: FloatArray, dt: float) -> None:
     """:func:`servo_step` in place: each row is read whole before it is written."""

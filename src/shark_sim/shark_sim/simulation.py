@@ -31,7 +31,7 @@ from shark_description.joints import FIN_JOINTS, TAIL_JOINTS, WEIGHT_JOINT
 from shark_description.parameters import SharkParameters
 from shark_description.urdf import default_urdf_file
 from shark_sim import failsafe, servo
-from shark_sim.battery import LipoPack, electrical_power, tail_joint_torques
+from shark_sim.battery import LipoPack, TailLoad, supply_power
 from shark_sim.contact import ContactLog, hull_points, reach, resolve
 from shark_sim.failsafe import FailsafeConfig, Monitor, SurfacingDrive
 from shark_sim.joint_tree import JointTree
@@ -168,9 +168,7 @@ class Simulation:
         self._depth_reading = math.nan  # the depth meter's latest, m: what the firmware sees
         self._arrivals: dict[str, float | None] = dict.fromkeys(_GROUPS)
         self._stale: set[str] = set()
-        # The tail's angles and mean rates at the last firmware frame, rad and rad/s.
-        self._frame_angles = np.zeros(servo.TAIL.stop - servo.TAIL.start)
-        self._frame_rates = np.zeros(servo.TAIL.stop - servo.TAIL.start)
+        self._tail_load = TailLoad(params, params.tail.link_length, 1.0 / params.joint_servo.update_rate)
         self._sensor_messages = SensorMessages(params, self._sensors)
         self._joint_tree = JointTree(default_urdf_file(), TAIL_JOINTS + FIN_JOINTS + (WEIGHT_JOINT,))
         self._odometry = Odometry()
@@ -187,10 +185,12 @@ class Simulation:
         # Compile (or load) every kernel the outputs use now, on throwaway copies: inside the first chunk a
         # compile would stall the node's first callback for seconds (and a signal with it).
         Vehicle(params, state=state).advance(servo.at_rest(servo.N_BANK), self._servo_limits, 0.0, self._dt, 1)
-        self._vehicle.nu_dot(np.zeros(dyn.N_KIN), np.zeros(2), 0.0)
+        self._vehicle.nu_dot(servo.at_rest(servo.N_BANK), 0.0)
+        TailLoad(params, params.tail.link_length, self._tail_load.frame).shaft_power(np.zeros(3))
         SensorSuite(params, config.seed).imu(state, np.zeros(6))
+        odometry = self._odometry.numbers(state)
         JointTree(default_urdf_file(), TAIL_JOINTS + FIN_JOINTS + (WEIGHT_JOINT,)).tf(
-            0, *self._odometry.pose(state), np.zeros(servo.N_BANK + 1))
+            0, odometry[0:7], np.zeros(servo.N_BANK + 1))
 
     @property
     def steps(self) -> int:
@@ -317,16 +317,9 @@ class Simulation:
     def _firmware_frame(self) -> None:
         """The firmware's servo frame: the battery's drain over it, setpoints that stopped, and while a failsafe
         holds, the drive's gait, fins and weight to the actuators."""
-        frame = 1.0 / self._params.joint_servo.update_rate
-        tail = self._servos[servo.TAIL]
-        # The joints' mean rate and acceleration over the last frame, from their angles: the servo model's own
-        # rate and acceleration jump at the very step a new setpoint takes over, which is where this samples.
-        angles = tail[:, servo.S_ANGLE].copy()
-        rates = (angles - self._frame_angles) / frame
-        kin = np.concatenate([angles, rates, (rates - self._frame_rates) / frame])
-        self._frame_angles, self._frame_rates = angles, rates
-        torques = tail_joint_torques(self._params, self._params.tail.link_length, kin)
-        self.pack.draw(electrical_power(self._params.electrical, torques, rates, self._weight_moving), frame)
+        frame = self._tail_load.frame
+        shaft = self._tail_load.shaft_power(self._servos[servo.TAIL, servo.S_ANGLE])
+        self.pack.draw(supply_power(self._params.electrical, shaft, self._weight_moving), frame)
         for group, arrival in self._arrivals.items():
             if (arrival is not None and group not in self._stale
                     and self.sim_time - arrival > self._config.setpoint_timeout):
@@ -363,7 +356,7 @@ class Simulation:
         if output is _Output.CONTACT:
             return self._contact(x)
         if output is _Output.IMU:
-            nu_dot = self._vehicle.nu_dot(*servo.vehicle_inputs(self._servos), self._weight)
+            nu_dot = self._vehicle.nu_dot(self._servos, self._weight)
             imu, mag = self._sensor_messages.imu(stamp, self._sensors.imu(x, nu_dot))
             self._hold(self._params.imu.latency, (Topic.IMU, imu), (Topic.MAGNETIC_FIELD, mag))
         elif output is _Output.DEPTH:
@@ -385,9 +378,9 @@ class Simulation:
             positions[-1] = self._weight
             rates[:-1] = self._servos[:, servo.S_RATE]
             self._send(Topic.JOINT_STATES, self._joint_tree.joint_states(stamp, positions, rates))
-            position, quaternion = self._odometry.pose(x)
-            self._send(Topic.ODOMETRY, self._odometry.message(stamp, x, position, quaternion))
-            self._send(Topic.TF, self._joint_tree.tf(stamp, position, quaternion, positions))
+            odometry = self._odometry.numbers(x)
+            self._send(Topic.ODOMETRY, self._odometry.message(stamp, odometry))
+            self._send(Topic.TF, self._joint_tree.tf(stamp, odometry[0:7], positions))
         return x
 
     def _hold(self, latency: float, *messages: tuple[Topic, bytes]) -> None:

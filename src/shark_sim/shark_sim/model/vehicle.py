@@ -81,6 +81,15 @@ def advance_steps(x: FloatArray, prm: FloatArray, mask: FloatArray, bank: FloatA
     return steps
 
 
+@njit(cache=True, nogil=True, error_model='numpy')
+def bank_nu_dot(x: FloatArray, prm: FloatArray, mask: FloatArray, bank: FloatArray, x_w: float) -> FloatArray:
+    """dynamics.nu_dot (6,) on the servo bank's tail kinematics and fin angles, in one compiled call."""
+    kin = np.empty(dyn.N_KIN)
+    fins = np.empty(servo.FINS.stop - servo.FINS.start)
+    servo.vehicle_inputs_into(bank, kin, fins)
+    return dyn.nu_dot(x, prm, kin, fins, x_w, mask)
+
+
 class DofSet(Enum):
     """Which degrees of freedom (u, v, w, p, q, r) are free."""
 
@@ -189,10 +198,10 @@ class Vehicle:
             raise ValueError(msg)
         self._x = x
 
-    def nu_dot(self, kin: FloatArray, fins: FloatArray, x_w: float) -> FloatArray:
-        """Body accelerations (6,) at the current state for these inputs, m/s^2 and rad/s^2."""
-        return dyn.nu_dot(self._x, self._prm, np.asarray(kin, dtype=np.float64),
-                          np.asarray(fins, dtype=np.float64), float(x_w), self._mask)
+    def nu_dot(self, bank: FloatArray, x_w: float) -> FloatArray:
+        """Body accelerations (6,) at the current state, m/s^2 and rad/s^2, on the servo ``bank``'s tail and fins
+        (as :meth:`advance` steps them) with the weight at ``x_w`` (m): what the IMU feels."""
+        return bank_nu_dot(self._x, self._prm, self._mask, bank, float(x_w))
 
     def step(self, kin: FloatArray, fins: FloatArray, x_w: float, dt: float) -> FloatArray:
         """Advance by ``dt`` (s) and return the new state (a copy).
