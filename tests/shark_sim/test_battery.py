@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from shark_description.parameters import SharkParameters
-from shark_sim.battery import N_SERVOS, LipoPack, TailLoad, electrical_power, supply_power, tail_joint_torques
+from shark_sim.battery import N_SERVOS, LipoPack, TailLoad, supply_power, tail_joint_torques
 
 
 def test_a_full_and_an_empty_pack_rest_at_the_curve_ends(params: SharkParameters) -> None:
@@ -80,9 +80,9 @@ def test_a_rigidly_swung_tail_needs_its_moment_of_inertia(params: SharkParameter
 
 def test_power_adds_up_its_loads(params: SharkParameters) -> None:
     electrical = params.electrical
-    rest = electrical_power(electrical, np.zeros(3), np.zeros(3), stepper_moving=False)
+    rest = supply_power(electrical, 0.0, stepper_moving=False)
     assert rest == pytest.approx(electrical.base_load + N_SERVOS * electrical.servo_idle + electrical.stepper_holding)
-    working = electrical_power(electrical, np.array([1.0, -0.5, 0.2]), np.array([2.0, 1.0, -1.0]), stepper_moving=True)
+    working = supply_power(electrical, 2.7, stepper_moving=True)
     assert working == pytest.approx(electrical.base_load + N_SERVOS * electrical.servo_idle
                                     + 2.7 / electrical.servo_efficiency + electrical.stepper_moving)
 
@@ -99,5 +99,4 @@ def test_the_frames_tail_load_is_the_torques_times_the_mean_rates(params: SharkP
         assert load.shaft_power(angles) == shaft, f'frame {k}: the same numbers as numpy gives'
         np.testing.assert_array_equal(load.kinematics, kin)
         angles_before, rates_before = angles, rates
-    assert supply_power(params.electrical, shaft, stepper_moving=True) == electrical_power(
-        params.electrical, tail_joint_torques(params, params.tail.link_length, kin), rates, stepper_moving=True)
+    assert shaft > 0.0, 'the beat does work: the frames above compared more than zeros'

@@ -10,7 +10,7 @@ import pytest
 from shark_control import gait
 from shark_description.parameters import SharkParameters
 from shark_sim import servo
-from shark_sim.battery import N_SERVOS, electrical_power, tail_joint_torques
+from shark_sim.battery import N_SERVOS, supply_power, tail_joint_torques
 from shark_sim.failsafe import Cause, FailsafeConfig, Mode
 from shark_sim.simulation import Simulation, SimulationConfig, Topic
 from shark_sim.terrain import TerrainKind, TerrainSpec
@@ -34,7 +34,7 @@ def beat(params: SharkParameters, sim: Simulation, frequency: float, seconds: fl
 def test_the_battery_pays_for_the_electronics_at_rest_and_the_tail_at_work(params: SharkParameters) -> None:
     resting = Simulation(params, SimulationConfig(initial_depth=5.0), lambda topic, payload: None)
     resting.advance(10_000)
-    idle = electrical_power(params.electrical, np.zeros(3), np.zeros(3), stepper_moving=False)
+    idle = supply_power(params.electrical, 0.0, stepper_moving=False)
     # Drawn once a servo frame for the frame ahead, from the first step on: 501 frames in 10 s.
     assert resting.pack.energy_used == pytest.approx(idle * 501 * FRAME * 1e-3, rel=1e-9)
     # At 1.2 Hz the servos follow the gait law; the power is what its kinematics demand, averaged over the beat.
@@ -47,7 +47,7 @@ def test_the_battery_pays_for_the_electronics_at_rest_and_the_tail_at_work(param
     for _ in range(2000):  # 200 Hz over 10 s: 166 samples a beat
         state, kin = gait.gait_update(state, np.array([1.2, 0.0, 1.0]), law, 5e-3)
         torques = tail_joint_torques(params, params.tail.link_length, kin)
-        demand.append(electrical_power(params.electrical, torques, kin[3:6], stepper_moving=False))
+        demand.append(supply_power(params.electrical, float(np.abs(torques * kin[3:6]).sum()), stepper_moving=False))
     assert (swimming.pack.energy_used - before) / 5.0 == pytest.approx(np.mean(demand), rel=0.1)
     assert (swimming.pack.energy_used - before) / 5.0 > 2 * (params.electrical.base_load
                                                                 + N_SERVOS * params.electrical.servo_idle)

@@ -7,9 +7,9 @@ and the charge falls by the integral of I (coulomb counting, as a fuel gauge
 does). Past what the pack can deliver (E^2 < 4 R P) it gives its maximum power,
 E^2 / 4R.
 
-The loads (:func:`electrical_power`): a constant base load of the electronics;
-each servo's quiescent draw plus its shaft power |tau omega| over its efficiency,
-the tail joints' torques from :func:`tail_joint_torques`; the stepper's coil
+The loads (:func:`supply_power`): a constant base load of the electronics;
+each servo's quiescent draw plus its shaft power |tau omega| over its efficiency
+(:class:`TailLoad`, the tail joints' torques from :func:`tail_joint_torques`); the stepper's coil
 power while the weight moves, a standby draw while it holds. The fins' hinge
 moments are unknown (the paper's fit gives lift and drag, not the moment about
 the fin's shaft), so the fin servos draw their quiescent power only.
@@ -148,11 +148,6 @@ def _torques(link_mass: FloatArray, added_mass: FloatArray, joint1_x: float, len
     return torques
 
 
-def electrical_power(electrical: Electrical, torques: FloatArray, rates: FloatArray, stepper_moving: bool) -> float:
-    """Power drawn from the battery, W: base load, servos (tail ``torques`` x ``rates``), stepper."""
-    return supply_power(electrical, float(np.abs(torques * rates).sum()), stepper_moving)
-
-
 def supply_power(electrical: Electrical, shaft: float, stepper_moving: bool) -> float:
     """Power drawn from the battery, W, with the tail servos delivering ``shaft`` W at their shafts."""
     stepper = electrical.stepper_moving if stepper_moving else electrical.stepper_holding
@@ -194,8 +189,8 @@ def _frame_shaft_power(link_mass: FloatArray, added_mass: FloatArray, joint1_x: 
                        angles: FloatArray, frame: float, kin: FloatArray) -> float:
     """TailLoad.shaft_power, compiled: ``kin`` (9,) holds the last frame's kinematics and takes this one's.
 
-    The same operations as tail_joint_torques and electrical_power on the kinematics
-    that numpy would build (the sum of three in numpy's order, left to right).
+    The same operations as tail_joint_torques, then numpy's sum of |tau omega| on the kinematics numpy
+    would build (the sum of three in numpy's order, left to right).
     """
     for j in range(3):
         rate = (angles[j] - kin[j]) / frame
