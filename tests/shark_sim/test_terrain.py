@@ -226,3 +226,39 @@ def test_the_spec_survives_json() -> None:
         assert TerrainSpec.from_json(spec.to_json()) == spec
     with pytest.raises(TerrainError, match='cannot read'):
         TerrainSpec.from_json('{"kind": "moon"}')
+
+
+def _every_sample(hmap: HeightMap, origin: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
+    """The march with every block's bound at -inf: nothing stepped over, every sample interpolated."""
+    out = np.empty(len(dirs))
+    terrain._march(hmap.depth, hmap.north0, hmap.east0, hmap.resolution, hmap.shallowest,
+                   np.full_like(hmap.tile_shallowest, -np.inf), origin, dirs, max_range,
+                   min(hmap.resolution / 5.0, 0.05), out)
+    return out
+
+
+def test_the_march_steps_over_water_above_the_blocks_and_finds_the_same_ranges(
+        reef: HeightMap, rng: np.random.Generator) -> None:
+    rays = beam_rays(math.radians(30.0))
+    hits = 0
+    for k in range(40):
+        origin = np.array([*rng.uniform(-70.0, 70.0, 2), reef.shallowest + rng.uniform(-3.0, 4.0)])
+        tilt = R_zyx(*rng.normal(0.0, 0.4 if k % 2 else 1.2, 3))  # some beams far off vertical, some upward
+        dirs = np.ascontiguousarray(rays @ tilt.T)
+        skipped = reef.ray_ranges(origin, dirs, 30.0)
+        np.testing.assert_array_equal(skipped, _every_sample(reef, origin, dirs, 30.0))
+        hits += int(np.isfinite(skipped).sum())
+    assert hits > 1000, 'most rays meet the reef'
+    # A small rough map whose rays run off its edges, into the border the interpolation clamps to.
+    rough = HeightMap.centred(6.0 + rng.normal(0.0, 0.8, (33, 41)), 0.5)
+    for _ in range(40):
+        origin = np.array([*rng.uniform(-14.0, 14.0, 2), rng.uniform(0.5, 5.0)])
+        dirs = rng.normal(size=(61, 3))
+        dirs[:, 2] = np.abs(dirs[:, 2]) * rng.uniform(0.05, 1.0)
+        dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+        np.testing.assert_array_equal(rough.ray_ranges(origin, dirs, 25.0), _every_sample(rough, origin, dirs, 25.0))
+    # The blocks' bounds are below the seabed everywhere in them.
+    north, east = rng.uniform(-80.0, 80.0, (2, 5000))
+    i = np.minimum(((north - reef.north0) / reef.resolution).astype(int), reef.depth.shape[0] - 2)
+    j = np.minimum(((east - reef.east0) / reef.resolution).astype(int), reef.depth.shape[1] - 2)
+    assert np.all(reef.tile_shallowest[i // terrain.TILE, j // terrain.TILE] <= reef.depth_ned(north, east))

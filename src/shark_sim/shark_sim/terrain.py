@@ -137,6 +137,9 @@ class HeightMap:
     east0: float
     resolution: float
     shallowest: float = field(init=False, default=0.0)  # the least depth anywhere, m (from the grid)
+    # The least depth over each TILE x TILE block of cells and the nodes one beyond it, m: a lower bound of
+    # the seabed's depth anywhere in the block, which lets a ray's march step over water it cannot hit there.
+    tile_shallowest: FloatArray = field(init=False, repr=False, default_factory=lambda: np.zeros((1, 1)))
 
     def __post_init__(self) -> None:
         grid = np.asarray(self.depth, dtype=np.float64)
@@ -150,6 +153,7 @@ class HeightMap:
         grid.flags.writeable = False
         object.__setattr__(self, 'depth', grid)
         object.__setattr__(self, 'shallowest', float(grid.min()))
+        object.__setattr__(self, 'tile_shallowest', _tile_shallowest(grid, TILE))
 
     @classmethod
     def centred(cls, depth: FloatArray, resolution: float) -> HeightMap:
@@ -206,8 +210,8 @@ class HeightMap:
         origin = np.ascontiguousarray(origin, dtype=np.float64)
         dirs = np.ascontiguousarray(directions, dtype=np.float64)
         out = np.empty(dirs.shape[0])
-        _march(self.depth, self.north0, self.east0, self.resolution, self.shallowest, origin, dirs,
-               float(max_range), min(self.resolution / 5.0, 0.05), out)
+        _march(self.depth, self.north0, self.east0, self.resolution, self.shallowest, self.tile_shallowest,
+               origin, dirs, float(max_range), min(self.resolution / 5.0, 0.05), out)
         return out
 
 
@@ -234,13 +238,73 @@ def _gap(grid: FloatArray, north0: float, east0: float, resolution: float, origi
                      origin[1] + s * direction[1]) - point_depth
 
 
+TILE = 8  # cells on a side of the blocks whose shallowest depth bounds the seabed for the rays' march
+# m: far above an interpolated depth's rounding (about 1e-14 m), so a point this far above a block's bound is
+# above the seabed under it, whatever the interpolation rounds to.
+_TILE_MARGIN = 1e-9
+
+
 @njit(cache=True, nogil=True)
-def _march(grid: FloatArray, north0: float, east0: float, resolution: float, shallowest: float, origin: FloatArray,
-           dirs: FloatArray, max_range: float, step: float, out: FloatArray) -> None:
-    """HeightMap.ray_ranges into ``out`` (k,)."""
+def _tile_shallowest(grid: FloatArray, tile: int) -> FloatArray:
+    """The least depth (m) of each ``tile`` x ``tile`` block of cells, taking in the nodes one beyond the block
+    on every side: a point whose cell index is off by one from the block's (rounding) is still bounded."""
+    rows, cols = grid.shape
+    out = np.empty(((rows - 2) // tile + 1, (cols - 2) // tile + 1))
+    for a in range(out.shape[0]):
+        for b in range(out.shape[1]):
+            least = math.inf
+            for i in range(max(a * tile - 1, 0), min((a + 1) * tile + 2, rows)):
+                for j in range(max(b * tile - 1, 0), min((b + 1) * tile + 2, cols)):
+                    least = min(least, grid[i, j])
+            out[a, b] = least
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _clear_samples(tiles: FloatArray, north0: float, east0: float, inverse_resolution: float, rows: int, cols: int,
+                   point: tuple[float, float, float], direction: FloatArray, step: float) -> int:
+    """How many samples of a ray's march, from the one at ``point`` (NED, m) on, ``step`` (m) apart along the
+    unit ``direction``, are surely above the seabed: above the shallowest depth of the block under them.
+
+    0 when this one is not. Counted short by one of what the block allows, in depth and across it, so the
+    rounding of the samples' positions cannot carry one past: a cell index one off the block's is still
+    bounded (the block's bound takes in the nodes one beyond it).
+    """
+    north, east, depth = point
+    fi = (north - north0) * inverse_resolution
+    fj = (east - east0) * inverse_resolution
+    a = min(int(min(max(fi, 0.0), rows - 1.0)), rows - 2) // TILE
+    b = min(int(min(max(fj, 0.0), cols - 1.0)), cols - 2) // TILE
+    bound = tiles[a, b] - _TILE_MARGIN
+    if not depth < bound:
+        return 0
+    most = 1e9
+    if direction[2] > 0.0:
+        most = min(most, (bound - depth) / (step * direction[2]))
+    for f, block, d in ((fi, a, direction[0]), (fj, b, direction[1])):
+        per_sample = step * d * inverse_resolution
+        if per_sample > 0.0:
+            most = min(most, (block * TILE + TILE + 1 - f) / per_sample)
+        elif per_sample < 0.0:
+            most = min(most, (f - (block * TILE - 1)) / -per_sample)
+    return max(1, int(most) - 1)
+
+
+@njit(cache=True, nogil=True)
+def _march(grid: FloatArray, north0: float, east0: float, resolution: float, shallowest: float, tiles: FloatArray,
+           origin: FloatArray, dirs: FloatArray, max_range: float, step: float, out: FloatArray) -> None:
+    """HeightMap.ray_ranges into ``out`` (k,).
+
+    Samples that are surely above the seabed (above their block's shallowest depth) are stepped over without
+    interpolating the seabed under them: their gaps would have been positive, so the march goes on past them
+    as it would have, on the same samples (the same sums of ``step``); the gap of the sample before a crossing
+    is taken when the crossing is found. The ranges are those of evaluating every sample.
+    """
     if _gap(grid, north0, east0, resolution, origin, dirs[0], 0.0) <= 0.0:
         out[:] = 0.0  # the transducer is in the seabed
         return
+    rows, cols = grid.shape
+    inverse_resolution = 1.0 / resolution
     for k in range(dirs.shape[0]):
         direction = dirs[k]
         out[k] = math.inf
@@ -252,17 +316,30 @@ def _march(grid: FloatArray, north0: float, east0: float, resolution: float, sha
                 continue
             start = max(0.0, (shallowest - origin[2]) / direction[2] - step)
         s0 = start
-        g0 = _gap(grid, north0, east0, resolution, origin, direction, s0)
         s1 = s0
-        g1 = g0
+        g1 = 1.0  # no crossing yet
+        g0_known = False
+        g0 = 0.0
         while s0 <= max_range:
             s1 = s0 + step
+            clear = _clear_samples(tiles, north0, east0, inverse_resolution, rows, cols,
+                                   (origin[0] + s1 * direction[0], origin[1] + s1 * direction[1],
+                                    origin[2] + s1 * direction[2]), direction, step)
+            if clear:
+                s0, g0_known = s1, False
+                for _ in range(clear - 1):  # the loop's own steps over the others, its range check included
+                    if s0 > max_range:
+                        break
+                    s0 += step
+                continue
             g1 = _gap(grid, north0, east0, resolution, origin, direction, s1)
             if g1 <= 0.0:
                 break
-            s0, g0 = s1, g1
+            s0, g0, g0_known = s1, g1, True
         if g1 > 0.0:
             continue
+        if not g0_known:
+            g0 = _gap(grid, north0, east0, resolution, origin, direction, s0)
         for _ in range(8):
             s = s0 + g0 * (s1 - s0) / (g0 - g1)
             g = _gap(grid, north0, east0, resolution, origin, direction, s)
