@@ -111,6 +111,7 @@ class SurveyNode(Node):
         self.create_subscription(String, 'sim/terrain', self._on_terrain, LATCHED)
         self.create_subscription(BatteryState, 'battery/state', self._on_battery, 10)
         self._start: int | None = None  # ns, once sent
+        self._terrain: TerrainSpec | None = None
         self._seabed: HeightMap | None = None
         self._seabed_name = 'a seabed not known to the survey (no sim/terrain)'
         self._poses: list[tuple[float, float, float, float, float, float, float]] = []  # ENU x y z, quaternion
@@ -120,14 +121,25 @@ class SurveyNode(Node):
         self.create_timer(0.1, self._tick)
 
     def _on_terrain(self, msg: Any) -> None:
+        # The spec only: building the seabed takes about a second of CPU, which here would hold back this
+        # node's first tick, and with it the survey's start, while a free run goes on without it.
         try:
-            spec = TerrainSpec.from_json(msg.data)
-            self._seabed = load_terrain(spec)
+            self._terrain = TerrainSpec.from_json(msg.data)
         except TerrainError as err:
             self.get_logger().warning(f'sim/terrain: {err}; the altitude error is not known')
-            return
-        self._seabed_name = f'the {spec.kind.value} seabed' + (f' (seed {spec.seed})' if spec.kind.value == 'reef'
-                                                                else '')
+
+    def _seabed_map(self) -> HeightMap | None:
+        """The seabed sim/terrain describes, built the first time the figures need it; None if not known."""
+        if self._seabed is None and self._terrain is not None:
+            spec, self._terrain = self._terrain, None
+            try:
+                self._seabed = load_terrain(spec)
+            except TerrainError as err:
+                self.get_logger().warning(f'sim/terrain: {err}; the altitude error is not known')
+                return None
+            self._seabed_name = f'the {spec.kind.value} seabed' + (f' (seed {spec.seed})'
+                                                                    if spec.kind.value == 'reef' else '')
+        return self._seabed
 
     def _on_battery(self, msg: Any) -> None:
         stamp = Time.from_msg(msg.header.stamp).nanoseconds * 1e-9
@@ -191,14 +203,16 @@ class SurveyNode(Node):
             return
         if not self._finished(now):
             return
-        for line in summary(self._plan, self.figures(), self._seabed_name, 'battery/state'):
+        figures = self.figures()
+        for line in summary(self._plan, figures, self._seabed_name, 'battery/state'):
             print(line, flush=True)
         request_stop()
 
     def figures(self) -> Any:
         """The survey's figures from what was seen so far."""
         poses = np.array(self._poses, dtype=np.float64).reshape(-1, 7)
-        height = None if self._seabed is None else clearance(self._seabed, poses[:, :3], poses[:, 3:], *self._sonar)
+        seabed = self._seabed_map()
+        height = None if seabed is None else clearance(seabed, poses[:, :3], poses[:, 3:], *self._sonar)
         battery = [b for b in self._battery if self._start is not None and b[0] >= self._start * 1e-9]
         return assess(self._plan, poses[:, [1, 0]], height, battery_energy(battery))
 
