@@ -3,7 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
+
+PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
+
+
+def pythonpath(checkout: Path) -> str:
+    """A PYTHONPATH that imports ``checkout``'s packages (its ``src/<pkg>``) before any installed ones."""
+    return os.pathsep.join(str(checkout / 'src' / package) for package in PACKAGES)
 
 
 def checkouts_parser(doc: str, runs: int, after: str = 'the checkout to compare with it') -> argparse.ArgumentParser:

@@ -19,9 +19,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from ab import checkouts_parser
+from ab import checkouts_parser, pythonpath
 
-PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
 CHILD = '''
 import dataclasses
 import sys
@@ -42,7 +41,7 @@ print(1000 * 2000 / (time.process_time() - start))
 
 def throughput(checkout: Path, terms: str) -> float:
     """Case-steps per CPU second of one run of ``checkout``'s batch (``terms`` 'on' switches the flow terms on)."""
-    path = os.pathsep.join(str(checkout / 'src' / package) for package in PACKAGES)
+    path = pythonpath(checkout)
     env = {**os.environ, 'PYTHONPATH': path,
            'SHARK_PARAMETERS': str(checkout / 'src' / 'shark_description' / 'config' / 'shark.yaml')}
     done = subprocess.run([sys.executable, '-c', CHILD, terms], env=env, cwd=checkout, capture_output=True,

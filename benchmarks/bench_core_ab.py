@@ -25,9 +25,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from ab import checkouts_parser
+from ab import checkouts_parser, pythonpath
 
-PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
 CHILD = '''
 import time
 import numpy as np
@@ -64,7 +63,7 @@ print(100.0 / (time.process_time() - start))
 
 def core_factor(checkout: Path, child: str = CHILD) -> float:
     """Sim seconds per CPU second of one run of ``checkout``'s simulation core (or of ``child``'s code)."""
-    path = os.pathsep.join(str(checkout / 'src' / package) for package in PACKAGES)
+    path = pythonpath(checkout)
     done = subprocess.run([sys.executable, '-c', child], env={**os.environ, 'PYTHONPATH': path}, cwd=checkout,
                           capture_output=True, text=True, timeout=600, check=True)
     return float(done.stdout.split()[-1])

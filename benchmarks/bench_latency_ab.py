@@ -20,9 +20,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from ab import checkouts_parser
+from ab import checkouts_parser, pythonpath
 
-PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
 CHILD = '''
 import sys
 import numpy as np
@@ -44,7 +43,7 @@ print(np.median(ages), np.percentile(ages, 99), np.median(raw), np.percentile(ra
 def latencies(checkout: Path, count: int) -> tuple[float, float, float, float]:
     """p50 and p99 of setpoint -> receipt, then of the raw ping-pong, s, of one run of ``checkout``."""
     benchmarks = Path(__file__).resolve().parent
-    path = os.pathsep.join(str(checkout / 'src' / package) for package in PACKAGES)
+    path = pythonpath(checkout)
     done = subprocess.run([sys.executable, '-c', CHILD, str(benchmarks), str(count)],
                           env={**os.environ, 'PYTHONPATH': path}, cwd=checkout, capture_output=True, text=True,
                           timeout=600, check=True)

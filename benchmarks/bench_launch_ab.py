@@ -25,14 +25,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from ab import checkouts_parser
+from ab import checkouts_parser, pythonpath
 
-PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
 STEPPING = 'lockstep: every input has a publisher; stepping'
-
-
-def _path(checkout: Path) -> str:
-    return os.pathsep.join(str(checkout / 'src' / package) for package in PACKAGES)
 
 
 def one_run(checkout: Path, what: str, flags: list[str]) -> tuple[float, float, float]:
@@ -44,7 +39,7 @@ def one_run(checkout: Path, what: str, flags: list[str]) -> tuple[float, float, 
         launcher = subprocess.Popen(
             [sys.executable, '-m', 'shark_sim.launcher', f'--{what}', '--free-run', '--record',
              str(Path(scratch) / 'bag'), '--timeout', '300', *flags],
-            env={**os.environ, 'PYTHONPATH': _path(checkout)}, cwd=checkout, stdout=subprocess.PIPE,
+            env={**os.environ, 'PYTHONPATH': pythonpath(checkout)}, cwd=checkout, stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT, text=True)
         assert launcher.stdout is not None
         lines = []

@@ -23,14 +23,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from ab import checkouts_parser
-
-PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
+from ab import checkouts_parser, pythonpath
 
 
 def reproduce(checkout: Path, out: Path) -> tuple[float, float]:
     """(wall s, CPU s) of one run of ``checkout``'s shark-reproduce writing into ``out``."""
-    path = os.pathsep.join(str(checkout / 'src' / package) for package in PACKAGES)
+    path = pythonpath(checkout)
     env = {**os.environ, 'PYTHONPATH': path,
            'SHARK_PARAMETERS': str(checkout / 'src' / 'shark_description' / 'config' / 'shark.yaml')}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)

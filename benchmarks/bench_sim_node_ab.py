@@ -26,9 +26,8 @@ import sys
 import time
 from pathlib import Path
 
-from ab import checkouts_parser
+from ab import checkouts_parser, pythonpath
 
-PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
 CHILD = '''
 import sys, time
 from shark_backend import ros
@@ -72,18 +71,14 @@ ros.try_shutdown()
 '''
 
 
-def _path(checkout: Path) -> str:
-    return os.pathsep.join(str(checkout / 'src' / package) for package in PACKAGES)
-
-
 def node_factors(checkout: Path, seconds: float) -> tuple[float, float, float]:
     """Sim seconds per CPU second (process, main thread) and per wall second of one run of ``checkout``'s sim_node."""
     here = Path(__file__).resolve().parent.parent
     subscriber = subprocess.Popen([sys.executable, '-c', SUBSCRIBER, str(seconds * 2 + 60)],
-                                  env={**os.environ, 'PYTHONPATH': _path(here)}, cwd=here)
+                                  env={**os.environ, 'PYTHONPATH': pythonpath(here)}, cwd=here)
     try:
         time.sleep(1.0)
-        done = subprocess.run([sys.executable, '-c', CHILD, str(seconds)], env={**os.environ, 'PYTHONPATH': _path(
+        done = subprocess.run([sys.executable, '-c', CHILD, str(seconds)], env={**os.environ, 'PYTHONPATH': pythonpath(
             checkout)}, cwd=checkout, capture_output=True, text=True, timeout=seconds * 10 + 120, check=True)
     finally:
         subscriber.send_signal(signal.SIGINT)

@@ -20,7 +20,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-PACKAGES = ('shark_sim', 'shark_backend', 'shark_description', 'shark_control', 'shark_types', 'shark_bag')
+from ab import pythonpath
+
 CHILD = '''
 import hashlib
 import math
@@ -70,7 +71,7 @@ for name, config, seconds, chunks in (
 
 def digests(checkout: Path) -> list[tuple[str, str, str]]:
     """(run, messages, sha256) of each run in ``checkout``."""
-    path = os.pathsep.join(str(checkout / 'src' / package) for package in PACKAGES)
+    path = pythonpath(checkout)
     done = subprocess.run([sys.executable, '-c', CHILD], env={**os.environ, 'PYTHONPATH': path}, cwd=checkout,
                           capture_output=True, text=True, timeout=600, check=True)
     rows = [line.split('|') for line in done.stdout.splitlines() if line.count('|') == 2]
