@@ -124,18 +124,21 @@ class SurveyNode(Node):
         # The spec only: building the seabed takes about a second of CPU, which here would hold back this
         # node's first tick, and with it the survey's start, while a free run goes on without it.
         try:
-            self._terrain = TerrainSpec.from_json(msg.data)
+            spec = TerrainSpec.from_json(msg.data)
         except TerrainError as err:
             self.get_logger().warning(f'sim/terrain: {err}; the altitude error is not known')
+            return
+        self._terrain, self._seabed = spec, None  # the latest spec is the seabed
 
     def _seabed_map(self) -> HeightMap | None:
         """The seabed sim/terrain describes, built the first time the figures need it; None if not known."""
-        if self._seabed is None and self._terrain is not None:
-            spec, self._terrain = self._terrain, None
+        spec = self._terrain
+        if self._seabed is None and spec is not None:
             try:
                 self._seabed = load_terrain(spec)
             except TerrainError as err:
                 self.get_logger().warning(f'sim/terrain: {err}; the altitude error is not known')
+                self._terrain = None  # said once
                 return None
             self._seabed_name = f'the {spec.kind.value} seabed' + (f' (seed {spec.seed})'
                                                                     if spec.kind.value == 'reef' else '')
