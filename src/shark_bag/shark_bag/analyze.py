@@ -94,7 +94,8 @@ _PRESSURE = ('header.stamp.sec', 'header.stamp.nanosec', 'fluid_pressure')
 
 
 def _seconds(columns: dict[str, NDArray[Any]]) -> FloatArray:
-    return columns['header.stamp.sec'].astype(np.float64) + columns['header.stamp.nanosec'] * 1e-9
+    nanoseconds = columns['header.stamp.nanosec'].astype(np.float64)
+    return columns['header.stamp.sec'].astype(np.float64) + nanoseconds * 1e-9
 
 
 def load(bag: Path) -> BagData:

@@ -149,7 +149,8 @@ def _ned_euler(qx: FloatArray, qy: FloatArray, qz: FloatArray, qw: FloatArray) -
 
 
 def _seconds(columns: dict[str, NDArray[Any]]) -> FloatArray:
-    return columns['header.stamp.sec'].astype(np.float64) + columns['header.stamp.nanosec'] * 1e-9
+    nanoseconds = columns['header.stamp.nanosec'].astype(np.float64)
+    return columns['header.stamp.sec'].astype(np.float64) + nanoseconds * 1e-9
 
 
 _STAMP = ('header.stamp.sec', 'header.stamp.nanosec')

@@ -263,7 +263,9 @@ def _fmt(value: float, digits: int = 2) -> str:
 
 
 def _turn(result: dict[str, Any], frequency: float, offset: float) -> dict[str, Any]:
-    return next(r for r in result['turning'] if r['frequency_hz'] == frequency and r['offset_deg'] == offset)
+    row: dict[str, Any] = next(r for r in result['turning']
+                               if r['frequency_hz'] == frequency and r['offset_deg'] == offset)
+    return row
 
 
 def _dive(result: dict[str, Any], frequency: float, fin: float) -> float:
