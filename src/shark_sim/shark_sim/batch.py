@@ -19,12 +19,13 @@ from enum import Enum
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import prange
 from numpy.typing import NDArray
 
 from shark_control import gait
 from shark_description.parameters import FormulationName, SharkParameters
 from shark_sim import servo
+from shark_sim.jit import cached_njit
 from shark_sim.model import dynamics as dyn
 from shark_sim.model.vehicle import DofSet, pack
 
@@ -94,7 +95,7 @@ class Trajectories:
         raise KeyError(msg)
 
 
-@njit(parallel=True, cache=True, nogil=True, error_model='numpy')
+@cached_njit(parallel=True, nogil=True, error_model='numpy')
 def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, prm: np.ndarray,
              commands: np.ndarray, law: np.ndarray, fins: np.ndarray, x_w: np.ndarray, mask: np.ndarray,
              servo_limits: np.ndarray, frame: np.ndarray, first_step: int, dt: float,
@@ -382,7 +383,7 @@ class DrivenRuns:
     specific_force: FloatArray
 
 
-@njit(parallel=True, cache=True, nogil=True, error_model='numpy')
+@cached_njit(parallel=True, nogil=True, error_model='numpy')
 def _advance_driven(states: np.ndarray, servos: np.ndarray, prm: np.ndarray, limits: np.ndarray, mask: np.ndarray,
                     weight0: np.ndarray, tail_steps: np.ndarray, tail_values: np.ndarray, tail_count: np.ndarray,
                     fin_steps: np.ndarray, fin_values: np.ndarray, fin_count: np.ndarray, weight_steps: np.ndarray,

@@ -21,10 +21,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from shark_description.parameters import Battery, Electrical, SharkParameters
+from shark_sim.jit import cached_njit
 
 FloatArray = NDArray[np.float64]
 N_SERVOS = 5
@@ -114,7 +114,7 @@ def tail_joint_torques(params: SharkParameters, link_length: float, kin: FloatAr
                     float(tail.joint1_x), float(link_length), np.asarray(kin, dtype=np.float64))
 
 
-@njit(cache=True, nogil=True)
+@cached_njit(nogil=True)
 def _torques(link_mass: FloatArray, added_mass: FloatArray, joint1_x: float, length: float,
              kin: FloatArray) -> FloatArray:
     """tail_joint_torques, compiled: the simulator calls it every servo frame."""
@@ -184,7 +184,7 @@ class TailLoad:
                                         np.ascontiguousarray(angles, dtype=np.float64), self.frame, self.kinematics))
 
 
-@njit(cache=True, nogil=True)
+@cached_njit(nogil=True)
 def _frame_shaft_power(link_mass: FloatArray, added_mass: FloatArray, joint1_x: float, length: float,
                        angles: FloatArray, frame: float, kin: FloatArray) -> float:
     """TailLoad.shaft_power, compiled: ``kin`` (9,) holds the last frame's kinematics and takes this one's.

@@ -18,11 +18,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from shark_description.parameters import SharkParameters
 from shark_description.urdf import hull_length
+from shark_sim.jit import cached_njit
 from shark_sim.model.dynamics import R_zyx
 from shark_sim.terrain import HeightMap, bilinear_at
 
@@ -88,7 +88,7 @@ def resolve(x: FloatArray, points: FloatArray, seabed: HeightMap,
     return out, first
 
 
-@njit(cache=True, nogil=True)
+@cached_njit(nogil=True)
 def _deepest(grid: FloatArray, north0: float, east0: float, resolution: float, world: FloatArray) -> tuple[int, float]:
     """The point (k, 3 NED) deepest below the seabed, and how far below it is (m; <= 0: none is)."""
     best, deepest = 0, -math.inf

@@ -10,15 +10,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
+from shark_sim.jit import cached_njit
 from shark_sim.model.dynamics import R_zyx
 
 FloatArray = NDArray[np.float64]
 
 # Compiled: the simulator converts every published state with these, hundreds of times per sim second.
-_jit = njit(cache=True, nogil=True, error_model='numpy')
+_jit = cached_njit(nogil=True, error_model='numpy')
 
 
 @_jit

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from shark_sim.frames import axis_angle_quaternion, quaternion_from_matrix, quaternion_multiply, rpy_matrix
+from shark_sim.jit import cached_njit
 from shark_sim.wire import Template
 from shark_types import typestore
 
@@ -65,7 +65,7 @@ def read_joints(path: Path) -> list[UrdfJoint]:
     return joints
 
 
-@njit(cache=True, nogil=True, error_model='numpy')
+@cached_njit(nogil=True, error_model='numpy')
 def _moving_transforms(values: FloatArray, base: FloatArray, angles: FloatArray, revolute_slots: NDArray[np.intp],
                        revolute_index: NDArray[np.intp], origins: FloatArray, axes: FloatArray,
                        prismatic_slots: NDArray[np.intp], prismatic_index: NDArray[np.intp], origin_xyz: FloatArray,

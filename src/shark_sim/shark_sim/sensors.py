@@ -14,11 +14,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from shark_description.parameters import SharkParameters
 from shark_sim.frames import R_enu_flu, quaternion_from_matrix
+from shark_sim.jit import cached_njit
 from shark_sim.model.dynamics import R_zyx, specific_force
 from shark_sim.terrain import HeightMap
 
@@ -53,7 +53,7 @@ class ImuSample:
  _C_GYRO_STEP, _C_MAG_STEP, _C_ACCEL_RANGE, _C_GYRO_RANGE, _C_MAG_RANGE, _C_X, _C_Z, _C_G) = range(15)
 
 
-@njit(cache=True, nogil=True, error_model='numpy')
+@cached_njit(nogil=True, error_model='numpy')
 def _read(value: float, noise: float, step: float, limit: float) -> float:
     """A reading: value plus its noise, quantized to the resolution ``step`` (round half even), saturated."""
     value = value + noise
@@ -62,7 +62,7 @@ def _read(value: float, noise: float, step: float, limit: float) -> float:
     return min(max(value, -limit), limit)
 
 
-@njit(cache=True, nogil=True, error_model='numpy')
+@cached_njit(nogil=True, error_model='numpy')
 def _imu_sample(x: FloatArray, nu_dot: FloatArray, z: FloatArray, accel_bias: FloatArray, gyro_bias: FloatArray,
                 c: FloatArray) -> FloatArray:
     """One IMU sample from 18 standard normal draws ``z``: (19,) of FLU specific force (m/s^2), rate (rad/s),

@@ -23,10 +23,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from shark_description.parameters import Servo, SharkParameters
+from shark_sim.jit import cached_njit
 
 FloatArray = NDArray[np.float64]
 
@@ -41,8 +41,8 @@ TAIL, FINS = slice(0, 3), slice(3, 5)
 N_BANK = 5
 # The step allocates nothing, so it runs without numba's reference counting (shark_sim.model.dynamics._kernel);
 # numba's stubs do not list the option.
-_STEP_OPTIONS: dict[str, Any] = {'cache': True, 'nogil': True, '_nrt': False}
-_kernel = njit(**_STEP_OPTIONS)
+_STEP_OPTIONS: dict[str, Any] = {'nogil': True, '_nrt': False}
+_kernel = cached_njit(**_STEP_OPTIONS)
 
 
 def bank_limits(params: SharkParameters) -> FloatArray:
@@ -71,7 +71,7 @@ def with_setpoint(bank: FloatArray, rows: slice, position: FloatArray, velocity:
     return out
 
 
-@njit(cache=True, nogil=True)
+@cached_njit(nogil=True)
 def servo_step(bank: FloatArray, lim: FloatArray, dt: float) -> FloatArray:
     """Advance every servo by ``dt``; returns the new bank."""
     out = bank.copy()
@@ -79,7 +79,7 @@ def servo_step(bank: FloatArray, lim: FloatArray, dt: float) -> FloatArray:
     return out
 
 
-@njit(cache=True, nogil=True, inline='always')  # inlined into the kernels' inner loops, as the copies were
+@cached_njit(nogil=True, inline='always')  # inlined into the kernels' inner loops, as the copies were
 def vehicle_inputs_into(bank: FloatArray, kin: FloatArray, fins: FloatArray) -> None:
     """The vehicle's inputs from the robot's bank: the tail joints' angles, rates and accelerations into
     ``kin`` (9,) in that order, the fin angles into ``fins`` (2,). Compiled, for the stepping loops."""

@@ -33,9 +33,10 @@ from enum import Enum
 from pathlib import Path
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 from PIL import Image, TiffImagePlugin
+
+from shark_sim.jit import cached_njit
 
 FloatArray = NDArray[np.float64]
 
@@ -215,7 +216,7 @@ class HeightMap:
         return out
 
 
-@njit(cache=True, nogil=True)
+@cached_njit(nogil=True)
 def bilinear_at(grid: FloatArray, north0: float, east0: float, resolution: float, north: float, east: float) -> float:
     """HeightMap.depth_ned at one point, compiled: for the simulator's own compiled loops."""
     rows, cols = grid.shape
@@ -229,7 +230,7 @@ def bilinear_at(grid: FloatArray, north0: float, east0: float, resolution: float
     return float(west + (east_side - west) * tj)
 
 
-@njit(cache=True, nogil=True)
+@cached_njit(nogil=True)
 def _gap(grid: FloatArray, north0: float, east0: float, resolution: float, origin: FloatArray,
          direction: FloatArray, s: float) -> float:
     """Seabed depth minus the depth of the ray's point at distance ``s``: positive above the seabed."""
@@ -244,7 +245,7 @@ TILE = 8  # cells on a side of the blocks whose shallowest depth bounds the seab
 _TILE_MARGIN = 1e-9
 
 
-@njit(cache=True, nogil=True)
+@cached_njit(nogil=True)
 def _tile_shallowest(grid: FloatArray, tile: int) -> FloatArray:
     """The least depth (m) of each ``tile`` x ``tile`` block of cells, taking in the nodes one beyond the block
     on every side: a point whose cell index is off by one from the block's (rounding) is still bounded."""
@@ -260,7 +261,7 @@ def _tile_shallowest(grid: FloatArray, tile: int) -> FloatArray:
     return out
 
 
-@njit(cache=True, nogil=True)
+@cached_njit(nogil=True)
 def _clear_samples(tiles: FloatArray, north0: float, east0: float, inverse_resolution: float, rows: int, cols: int,
                    point: tuple[float, float, float], direction: FloatArray, step: float) -> int:
     """How many samples of a ray's march, from the one at ``point`` (NED, m) on, ``step`` (m) apart along the
@@ -290,7 +291,7 @@ def _clear_samples(tiles: FloatArray, north0: float, east0: float, inverse_resol
     return max(1, int(most) - 1)
 
 
-@njit(cache=True, nogil=True)
+@cached_njit(nogil=True)
 def _march(grid: FloatArray, north0: float, east0: float, resolution: float, shallowest: float, tiles: FloatArray,
            origin: FloatArray, dirs: FloatArray, max_range: float, step: float, out: FloatArray) -> None:
     """HeightMap.ray_ranges into ``out`` (k,).

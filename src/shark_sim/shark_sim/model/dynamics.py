@@ -30,8 +30,9 @@ import math
 from typing import Any
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
+
+from shark_sim.jit import cached_njit
 
 FloatArray = NDArray[np.float64]
 
@@ -100,16 +101,16 @@ N_KIN = 9
 _TINY_SPEED2 = 1e-12
 
 # Cached to disk; releases the GIL; numpy semantics for division by zero (no exception in the hot loop).
-_jit = njit(cache=True, nogil=True, error_model='numpy')
+_jit = cached_njit(nogil=True, error_model='numpy')
 # The step's functions allocate nothing, so they run without numba's reference counting (_nrt=False: a
 # function that allocated would fail to compile). With it, every array argument and every row view
 # (work[0]) cost an atomic increment and decrement of the array's count, 22 per x_dot_into call: perf put
 # 40 % of Vehicle.advance in those two atomics (docs/benchmarks.md). The stage's parts are inlined into
 # the step at numba's IR level, which spares the calls that pass each array as seven scalars.
 # numba's stubs do not list _nrt, hence the mapping.
-_STEP_OPTIONS: dict[str, Any] = {'cache': True, 'nogil': True, 'error_model': 'numpy', '_nrt': False}
-_kernel = njit(**_STEP_OPTIONS)
-_inline = njit(inline='always', **_STEP_OPTIONS)
+_STEP_OPTIONS: dict[str, Any] = {'nogil': True, 'error_model': 'numpy', '_nrt': False}
+_kernel = cached_njit(**_STEP_OPTIONS)
+_inline = cached_njit(inline='always', **_STEP_OPTIONS)
 
 
 @_inline

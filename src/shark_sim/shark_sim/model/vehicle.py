@@ -12,11 +12,11 @@ import math
 from enum import Enum
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from shark_description.parameters import FormulationName, SharkParameters
 from shark_sim import servo
+from shark_sim.jit import cached_njit
 from shark_sim.model import dynamics as dyn
 
 FloatArray = NDArray[np.float64]
@@ -43,7 +43,7 @@ def divergence(x: FloatArray) -> str | None:
     return None
 
 
-@njit(cache=True, nogil=True, error_model='numpy')
+@cached_njit(nogil=True, error_model='numpy')
 def diverging(x: FloatArray) -> bool:
     """divergence(x) is not None, compiled: the same tests in the same order."""
     if not math.isfinite(x.sum()):
@@ -55,7 +55,7 @@ def diverging(x: FloatArray) -> bool:
     return math.sqrt(x[9] * x[9] + x[10] * x[10] + x[11] * x[11]) > MAX_RATE
 
 
-@njit(cache=True, nogil=True, error_model='numpy')
+@cached_njit(nogil=True, error_model='numpy')
 def advance_steps(x: FloatArray, prm: FloatArray, mask: FloatArray, bank: FloatArray, lim: FloatArray,
                   x_w: float, dt: float, steps: int) -> int:
     """``steps`` steps of the servo bank, then the vehicle on the bank's tail and fins, in place.
@@ -81,7 +81,7 @@ def advance_steps(x: FloatArray, prm: FloatArray, mask: FloatArray, bank: FloatA
     return steps
 
 
-@njit(cache=True, nogil=True, error_model='numpy')
+@cached_njit(nogil=True, error_model='numpy')
 def bank_nu_dot(x: FloatArray, prm: FloatArray, mask: FloatArray, bank: FloatArray, x_w: float) -> FloatArray:
     """dynamics.nu_dot (6,) on the servo bank's tail kinematics and fin angles, in one compiled call."""
     kin = np.empty(dyn.N_KIN)
