@@ -8,8 +8,9 @@ limits are applied last, so the setpoints are what a servo can follow.
 Arrays, all SI (Hz, rad, rad/s, rad/s^2):
     state   (N, 5): phase Phi, offset alpha_0, the three limited setpoints.
     command (N, 3): frequency f, commanded offset, enable (1.0 on, 0.0 off).
-    law     (9,):   A_1..A_3, phi_1..phi_3, offset ramp rate, servo angle limit,
-                    servo rate limit; build it with :func:`law_vector`.
+    law     (12,):  A_1..A_3, cos phi_1..cos phi_3, sin phi_1..sin phi_3, offset
+                    ramp rate, servo angle limit, servo rate limit; build it with
+                    :func:`law_vector`.
     kin     (N, 9): joint angles, rates and accelerations, the input of the tail
                     force in shark_sim.
 
@@ -40,11 +41,14 @@ C_ENABLE = 2
 N_GAIT_COMMAND = 3
 
 L_AMPLITUDE = 0
-L_PHASE = 3
-L_RAMP = 6
-L_ANGLE_LIMIT = 7
-L_RATE_LIMIT = 8
-N_LAW = 9
+# Each joint's phase as a unit phasor (cos phi_i, sin phi_i): sin(Phi + phi_i) then takes one sincos of Phi
+# a step, not one per joint.
+L_PHASE_COS = 3
+L_PHASE_SIN = 6
+L_RAMP = 9
+L_ANGLE_LIMIT = 10
+L_RATE_LIMIT = 11
+N_LAW = 12
 
 N_KIN = 3 * 3  # joint angles, rates, accelerations of the three joints
 
@@ -57,9 +61,10 @@ _kernel = njit(**_STEP_OPTIONS)
 
 
 def law_vector(gait: Gait, servo: Servo) -> FloatArray:
-    """Pack the gait law and the joint servo's limits into the (9,) law vector."""
-    return np.array([*gait.amplitudes, *gait.phases, gait.offset_ramp_rate,
-                     servo.angle_limit, servo.rate_limit], dtype=np.float64)
+    """Pack the gait law and the joint servo's limits into the (12,) law vector."""
+    return np.array([*gait.amplitudes, *(math.cos(phase) for phase in gait.phases),
+                     *(math.sin(phase) for phase in gait.phases), gait.offset_ramp_rate, servo.angle_limit,
+                     servo.rate_limit], dtype=np.float64)
 
 
 @_jit
@@ -84,7 +89,9 @@ def gait_update_into(state: FloatArray, command: FloatArray, law: FloatArray, dt
     """
     freq = command[C_FREQUENCY]
     omega = _TWO_PI * freq
-    phase = (state[S_PHASE] + omega * dt) % _TWO_PI
+    phase = state[S_PHASE] + omega * dt
+    if not 0.0 <= phase < _TWO_PI:  # the remainder's call only on the step that wraps; the same value
+        phase %= _TWO_PI
     ramp = law[L_RAMP]
     offset_rate = (command[C_OFFSET] - state[S_OFFSET]) / dt
     offset_rate = min(max(offset_rate, -ramp), ramp)
@@ -95,13 +102,16 @@ def gait_update_into(state: FloatArray, command: FloatArray, law: FloatArray, dt
     state[S_OFFSET] = offset
     limit = law[L_ANGLE_LIMIT]
     max_step = law[L_RATE_LIMIT] * dt
+    cos_phase, sin_phase = math.cos(phase), math.sin(phase)
     for j in range(3):
         if enabled:
-            arg = phase + law[L_PHASE + j]
+            # sin and cos of Phi + phi_i by the angle-addition formulas
+            sin_arg = sin_phase * law[L_PHASE_COS + j] + cos_phase * law[L_PHASE_SIN + j]
+            cos_arg = cos_phase * law[L_PHASE_COS + j] - sin_phase * law[L_PHASE_SIN + j]
             amp = law[L_AMPLITUDE + j]
-            angle = offset + amp * math.sin(arg)
-            rate = offset_rate + amp * omega * math.cos(arg)
-            accel = -amp * omega * omega * math.sin(arg)
+            angle = offset + amp * sin_arg
+            rate = offset_rate + amp * omega * cos_arg
+            accel = -amp * omega * omega * sin_arg
         else:
             angle = offset
             rate = offset_rate

@@ -238,12 +238,14 @@ def T_zyx(phi: float, theta: float) -> FloatArray:
 @_kernel
 def T_zyx_into(phi: float, theta: float, out: FloatArray) -> None:
     """:func:`T_zyx` written into ``out`` (3, 3)."""
-    _euler_rates_into(math.cos(phi), math.sin(phi), math.cos(theta), math.tan(theta), out)
+    cth = math.cos(theta)
+    _euler_rates_into(math.cos(phi), math.sin(phi), cth, math.sin(theta) / cth, out)
 
 
 @_inline
 def _euler_rates_into(cphi: float, sphi: float, cth: float, tth: float, out: FloatArray) -> None:
-    """T_zyx from the angles' cosines, sines and tan(theta); every entry written (no memset call per stage)."""
+    """T_zyx from the angles' cosines, sines and tan(theta) (as sin / cos, which x_dot has at hand); every entry
+    written (no memset call per stage)."""
     out[0, 0] = 1.0
     out[0, 1] = sphi * tth
     out[0, 2] = cphi * tth
@@ -722,7 +724,7 @@ def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArra
     for i in range(6):
         force[i] -= term[i]
     _rotation_into(cphi, sphi, cth, sth, math.cos(psi), math.sin(psi), rot)
-    _euler_rates_into(cphi, sphi, cth, math.tan(theta), trans)
+    _euler_rates_into(cphi, sphi, cth, sth / cth, trans)  # tan(theta) from the sine and cosine at hand
     for i in range(3):
         out[i] = rot[i, 0] * x[6] + rot[i, 1] * x[7] + rot[i, 2] * x[8]
         out[3 + i] = trans[i, 0] * x[9] + trans[i, 1] * x[10] + trans[i, 2] * x[11]
