@@ -6,7 +6,9 @@
 1. sim_node free-running at 1 kHz with every topic published and a subscriber on
    each: sim seconds per wall second, from the slope of /clock.
 2. Latency of a tail setpoint from its publish (stamp = send time) to its receipt
-   in a paced sim_node (its ~/setpoint_age diagnostic): median and p99.
+   in a paced sim_node (its ~/setpoint_age diagnostic): median and p99, with no
+   other subscriber (issue 9's figure, as bench_latency_ab.py measures it), then
+   again with a subscriber on every topic, as a recorder would be.
 3. Raw cyclonedds ping-pong between two processes on the same loopback, same
    run: half the round trip, median and p99, the floor the backend adds to (issue 9's
    baseline). Both ends poll ``take`` in a loop; a second ping-pong whose ends block in
@@ -28,7 +30,9 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import numpy as np
 from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
@@ -48,6 +52,8 @@ from shark_sim.model import dynamics as dyn
 from shark_sim.model.vehicle import Vehicle
 from shark_sim.simulation import Simulation, SimulationConfig
 
+T = TypeVar('T')
+
 DOMAIN = int(os.environ.get('ROS_DOMAIN_ID', '61'))
 RELIABLE = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(10))
 
@@ -66,11 +72,10 @@ def _sim(*args: str) -> subprocess.Popen[bytes]:
                             stderr=subprocess.DEVNULL)
 
 
-def real_time_factor(node: Node, seconds: float = 10.0) -> float:
-    """Sim seconds per wall second of a free-running sim_node with subscribers on all topics."""
-    clocks: list[tuple[float, float]] = []
-    node.create_subscription(message('rosgraph_msgs/msg/Clock'), '/clock', lambda m: clocks.append(
-        (time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)), qos_profile_sensor_data)  # /clock is best effort
+def subscribe_to_every_topic(node: Node, on_clock: Callable[[Any], None]) -> None:
+    """Subscribe ``node`` to /clock (``on_clock``) and to every sensor and state topic of sim_node, as a recorder is."""
+    node.create_subscription(message('rosgraph_msgs/msg/Clock'), '/clock', on_clock,
+                             qos_profile_sensor_data)  # /clock is best effort
     for topic, typename in (('imu/data', 'sensor_msgs/msg/Imu'), ('imu/mag', 'sensor_msgs/msg/MagneticField'),
                             ('depth/pressure', 'sensor_msgs/msg/FluidPressure'),
                             ('altimeter/range', 'sensor_msgs/msg/Range')):
@@ -79,6 +84,12 @@ def real_time_factor(node: Node, seconds: float = 10.0) -> float:
                             ('/tf', 'tf2_msgs/msg/TFMessage'),
                             ('depth/pose', 'geometry_msgs/msg/PoseWithCovarianceStamped')):
         node.create_subscription(message(typename), topic, lambda m: None, 10)
+
+
+def real_time_factor(node: Node, seconds: float = 10.0) -> float:
+    """Sim seconds per wall second of a free-running sim_node with subscribers on all topics."""
+    clocks: list[tuple[float, float]] = []
+    subscribe_to_every_topic(node, lambda m: clocks.append((time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)))
     process = _sim('-p', 'real_time:=false')
     try:
         end = time.monotonic() + 60.0
@@ -209,17 +220,26 @@ def simulation_factor(seconds: float = 20.0) -> float:
     return seconds / (time.perf_counter() - start)
 
 
+def _with_node(name: str, measure: Callable[[Node], T]) -> T:
+    node = Node(name)
+    try:
+        return measure(node)
+    finally:
+        node.destroy_node()
+
+
 def main() -> int:
     if sys.argv[1:] in (['--echo'], ['--echo-blocking']):
         echo_child(sys.argv[1] == '--echo-blocking')
         return 0
     ros.init(args=['bench'], domain_id=DOMAIN)
-    node = Node('bench_graph')
     try:
-        rtf = real_time_factor(node)
-        ages = setpoint_latency(node)
+        # A node of its own for each figure: the subscriptions of one must not load the sim_node of the next.
+        rtf = _with_node('bench_graph', real_time_factor)
+        ages = _with_node('bench_latency', setpoint_latency)
+        loaded = _with_node('bench_latency_loaded', lambda node: (
+            subscribe_to_every_topic(node, lambda m: None), setpoint_latency(node))[1])
     finally:
-        node.destroy_node()
         ros.try_shutdown()
     raw = raw_ping_pong()
     blocked = raw_ping_pong(blocking=True)
@@ -235,6 +255,11 @@ def main() -> int:
         ('setpoint -> receipt, p99', f'{np.percentile(ages, 99) * 1e3:.3f} ms',
          f'raw ping-pong {np.percentile(raw, 99) * 1e3:.3f} ms',
          f'{np.percentile(ages, 99) / np.percentile(raw, 99):.2f}', '<= 3'),
+        ('setpoint -> receipt, median, all topics subscribed', f'{np.median(loaded) * 1e3:.3f} ms',
+         f'raw ping-pong {np.median(raw) * 1e3:.3f} ms', f'{np.median(loaded) / np.median(raw):.2f}', ''),
+        ('setpoint -> receipt, p99, all topics subscribed', f'{np.percentile(loaded, 99) * 1e3:.3f} ms',
+         f'raw ping-pong {np.percentile(raw, 99) * 1e3:.3f} ms',
+         f'{np.percentile(loaded, 99) / np.percentile(raw, 99):.2f}', ''),
         ('setpoint -> receipt, median, vs a blocking floor', f'{np.median(ages) * 1e3:.3f} ms',
          f'blocking ping-pong {np.median(blocked) * 1e3:.3f} ms', f'{np.median(ages) / np.median(blocked):.2f}', ''),
         ('setpoint -> receipt, p99, vs a blocking floor', f'{np.percentile(ages, 99) * 1e3:.3f} ms',
@@ -244,7 +269,8 @@ def main() -> int:
     print(f'{"figure":48s} {"measured":>10s}  {"baseline, same run":28s} {"ratio":>6s}  goal')
     for figure, measured, baseline, ratio, goal in rows:
         print(f'{figure:48s} {measured:>10s}  {baseline:28s} {ratio:>6s}  {goal}')
-    print(f'({len(ages)} setpoint samples, {len(raw)} polling and {len(blocked)} blocking ping-pongs)')
+    print(f'({len(ages)} and {len(loaded)} setpoint samples, {len(raw)} polling and {len(blocked)} blocking '
+          'ping-pongs)')
     return 0
 
 
