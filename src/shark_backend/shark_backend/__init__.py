@@ -15,6 +15,8 @@ Set ``SHARK_BACKEND=dds`` to use the DDS backend even where rclpy exists.
 
 from __future__ import annotations
 
+import atexit
+import gc
 import os
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -97,6 +99,12 @@ def run_nodes(factories: Sequence[Callable[[], Any]], args: list[str] | None = N
     cold cache) is held until they are, as during a callback, and then ends the process
     cleanly: cut short inside numba's compiler it would fail the compile instead.
     """
+    # At exit the interpreter's last garbage collection walks every object still alive (numba's and the
+    # typestore's: 0.3 to 0.5 s of each node's exit, after everything that needed doing has been done, the
+    # nodes destroyed and the context shut down). Frozen objects are left to the process's end instead.
+    # atexit runs before that collection; unregistering first keeps one registration per process.
+    atexit.unregister(gc.freeze)
+    atexit.register(gc.freeze)
     ros.init(args=args)
     nodes: list[Any] = []
     executor = None
