@@ -35,6 +35,7 @@ from shark_description.parameters import add_robot_parameters_argument, load_par
 from shark_description.share import share_directory
 
 GRACE_S = 5.0
+POLL_S = 0.02  # how often the launcher looks for an ended process: the graph stops this soon after its mission
 
 
 @dataclass(frozen=True)
@@ -255,7 +256,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             if args.timeout and time.monotonic() - start > args.timeout:
                 print(f'shark-launch: time limit of {args.timeout:g} s reached', file=sys.stderr)
                 break
-            time.sleep(0.1)
+            time.sleep(POLL_S)
     except KeyboardInterrupt:
         pass
     codes = graph.stop()
