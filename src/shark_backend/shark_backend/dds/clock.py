@@ -42,7 +42,8 @@ class Time:
 
     def __init__(self, *, seconds: float = 0.0, nanoseconds: int = 0,
                  clock_type: ClockType = ClockType.SYSTEM_TIME) -> None:
-        self.nanoseconds = round(seconds * _NS) + int(nanoseconds)
+        # Most times are made from nanoseconds alone (a clock's now, a message's stamp): no float to round.
+        self.nanoseconds = round(seconds * _NS) + int(nanoseconds) if seconds else int(nanoseconds)
         self.clock_type = clock_type
 
     def to_msg(self) -> Any:
@@ -88,6 +89,9 @@ class Clock:
 
     def now(self) -> Time:
         """Current ROS time."""
+        return Time(nanoseconds=self.now_ns(), clock_type=self.clock_type)
+
+    def now_ns(self) -> int:
+        """Current ROS time, ns, without a Time made for it (the executor asks at every timer it looks at)."""
         with self._lock:
-            ns = self._sim_ns if self._sim else time.time_ns()
-        return Time(nanoseconds=ns, clock_type=self.clock_type)
+            return self._sim_ns if self._sim else time.time_ns()

@@ -44,7 +44,7 @@ from shark_backend.dds.arguments import (
     resolve_topic,
     validate_node_name,
 )
-from shark_backend.dds.clock import Clock, Duration, Time
+from shark_backend.dds.clock import Clock, Duration
 from shark_backend.dds.parameter_service import ParameterService
 from shark_backend.dds.parameters import (
     InvalidParameterTypeException,
@@ -404,7 +404,7 @@ class Timer:
         self._next = self._last + period_ns
 
     def _now(self) -> int:
-        return self._clock.now().nanoseconds if self._clock.ros_time_is_active else time.monotonic_ns()
+        return self._clock.now_ns() if self._clock.ros_time_is_active else time.monotonic_ns()
 
     def _follow_jumps(self, now: int) -> None:
         if now < self._last:
@@ -566,7 +566,8 @@ class Node:
                 clock_type, '/clock', self._on_clock, qos_profile_clock)
 
     def _on_clock(self, msg: Any) -> None:
-        self._clock.set_sim_now(Time.from_msg(msg.clock).nanoseconds)
+        stamp = msg.clock
+        self._clock.set_sim_now(int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec))
 
     def _on_sim_time(self, params: list[Parameter]) -> Any:
         for param in params:
