@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import threading
 import time
 from enum import Enum
 from typing import Any
@@ -66,11 +65,13 @@ class Time:
 class Clock:
     """ROS time: wall time, or the last /clock sample once sim time is on (0 before it)."""
 
+    # No lock: each of the two fields is written in one assignment and read in one (atomic in CPython, with
+    # or without the GIL), and no reader needs the two to change together; the executor reads the clock at
+    # every timer it looks at, thousands of times a second.
     def __init__(self) -> None:
         self.clock_type = ClockType.ROS_TIME
         self._sim = False
         self._sim_ns = 0
-        self._lock = threading.Lock()
 
     @property
     def ros_time_is_active(self) -> bool:
@@ -79,13 +80,11 @@ class Clock:
 
     def set_sim_time(self, active: bool) -> None:
         """Switch between wall time and /clock."""
-        with self._lock:
-            self._sim = active
+        self._sim = active
 
     def set_sim_now(self, nanoseconds: int) -> None:
         """Take a /clock sample."""
-        with self._lock:
-            self._sim_ns = nanoseconds
+        self._sim_ns = nanoseconds
 
     def now(self) -> Time:
         """Current ROS time."""
@@ -93,5 +92,4 @@ class Clock:
 
     def now_ns(self) -> int:
         """Current ROS time, ns, without a Time made for it (the executor asks at every timer it looks at)."""
-        with self._lock:
-            return self._sim_ns if self._sim else time.time_ns()
+        return self._sim_ns if self._sim else time.time_ns()
