@@ -626,7 +626,9 @@ def _add_lifting_surface(out: FloatArray, vel: FloatArray, nu_at: int, rx: float
         return
     speed = math.sqrt(speed2)
     if local_flow:
-        alpha = incidence - math.atan2(wl, ul)
+        # The flow angle atan2(w, u): for flow from ahead (u > 0) as atan(w / u), the same angle within an ulp
+        # at a fraction of the cost of glibc's atan2, which the step calls twelve times (docs/benchmarks.md).
+        alpha = incidence - (math.atan(wl / ul) if ul > 0.0 else math.atan2(wl, ul))
         lift_x, lift_z, drag_x, drag_z = -wl, ul, ul, wl
     else:
         alpha = incidence
