@@ -44,7 +44,7 @@ from shark_backend.dds.arguments import (
     resolve_topic,
     validate_node_name,
 )
-from shark_backend.dds.clock import Clock, Duration
+from shark_backend.dds.clock import Clock, Duration, Time
 from shark_backend.dds.parameter_service import ParameterService
 from shark_backend.dds.parameters import (
     InvalidParameterTypeException,
@@ -566,8 +566,7 @@ class Node:
                 clock_type, '/clock', self._on_clock, qos_profile_clock)
 
     def _on_clock(self, msg: Any) -> None:
-        stamp = msg.clock
-        self._clock.set_sim_now(int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec))
+        self._clock.set_sim_now(Time.from_msg(msg.clock).nanoseconds)
 
     def _on_sim_time(self, params: list[Parameter]) -> Any:
         for param in params:
