@@ -244,8 +244,7 @@ def T_zyx_into(phi: float, theta: float, out: FloatArray) -> None:
 
 @_inline
 def _euler_rates_into(cphi: float, sphi: float, cth: float, tth: float, out: FloatArray) -> None:
-    """T_zyx from the angles' cosines, sines and tan(theta) (as sin / cos, which x_dot has at hand); every entry
-    written (no memset call per stage)."""
+    """T_zyx from the angles' cosines, sines and tan(theta); every entry written (no memset call per stage)."""
     out[0, 0] = 1.0
     out[0, 1] = sphi * tth
     out[0, 2] = cphi * tth
