@@ -135,6 +135,12 @@ def setpoint_latency(node: Node, count: int = 2000) -> np.ndarray:
     return np.array(ages)
 
 
+def loaded_setpoint_latency(node: Node) -> np.ndarray:
+    """:func:`setpoint_latency` with ``node`` also subscribed to every topic, as a recorder is."""
+    subscribe_to_every_topic(node, lambda m: None)
+    return setpoint_latency(node)
+
+
 class _Taker:
     """Takes the samples a reader holds: polling in a loop, or blocking in a wait set until there are some."""
 
@@ -237,8 +243,7 @@ def main() -> int:
         # A node of its own for each figure: the subscriptions of one must not load the sim_node of the next.
         rtf = _with_node('bench_graph', real_time_factor)
         ages = _with_node('bench_latency', setpoint_latency)
-        loaded = _with_node('bench_latency_loaded', lambda node: (
-            subscribe_to_every_topic(node, lambda m: None), setpoint_latency(node))[1])
+        loaded = _with_node('bench_latency_loaded', loaded_setpoint_latency)
     finally:
         ros.try_shutdown()
     raw = raw_ping_pong()
