@@ -104,6 +104,21 @@ def test_euler_rates_follow_the_rotation() -> None:
     np.testing.assert_allclose([skew[2, 1], skew[0, 2], skew[1, 0]], omega, atol=1e-5)
 
 
+
+@pytest.mark.skipif(np.finfo(np.longdouble).eps >= 2.0**-52, reason='needs a long double wider than a double')
+def test_stage_attitude_cosines_follow_the_angle_sum(rng: np.random.Generator) -> None:
+    # RK4's later stages take their attitude's cosines and sines from the step's: against the long-double
+    # cosine and sine of the exact angle a + d, within two units of 2^-52 (they hold to half of one).
+    a = rng.uniform(-1.0, 1.0, 4000) * 10.0 ** rng.uniform(-3.0, 2.0, 4000)
+    d = rng.choice([-1.0, 1.0], 4000) * 10.0 ** rng.uniform(-9.0, math.log10(dyn.SMALL_ANGLE_STEP), 4000)
+    exact = np.longdouble(a) + np.longdouble(d)
+    got = np.array([dyn.cos_sin_on(math.cos(ai), math.sin(ai), di, ai + di) for ai, di in zip(a, d, strict=True)])
+    error = np.abs(got - np.stack([np.cos(exact), np.sin(exact)], axis=1))
+    assert float(error.max()) <= 2 * 2.0**-52
+    # Beyond the series' range, the library's functions of the stage's angle itself.
+    big = 2.0 * dyn.SMALL_ANGLE_STEP
+    assert dyn.cos_sin_on(math.cos(0.3), math.sin(0.3), big, 0.3 + big) == (math.cos(0.3 + big), math.sin(0.3 + big))
+
 def kinetic_plus_potential(prm: np.ndarray, x: np.ndarray, x_w: float) -> float:
     nu = x[6:]
     return 0.5 * float(nu @ dyn.mass_matrix(prm, x_w) @ nu) + dyn.potential_energy(prm, x[:6], x_w)

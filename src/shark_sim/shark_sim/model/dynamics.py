@@ -702,14 +702,22 @@ def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArra
     The tail's flow geometry is ``geo[geo_row:geo_row + N_FLOW_ELEMENTS]``, read only when the
     formulation has tail flow terms (flow_terms_on); a row offset rather than a slice, which
     would cost the step a new array.
-
-    The force sums its terms in x_dot's order, ((tau_c + tau_lift) - C nu) - D nu - g,
-    so the rounding is the same; the angles' cosines and sines are taken once for
-    R, T and g.
     """
     phi, theta, psi = x[3], x[4], x[5]
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
+    _x_dot_at_attitude_into(x, prm, tau_c, geo, geo_row, fins, x_w, m_inv, math.cos(phi), math.sin(phi),
+                            math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi), force, term, rot, trans,
+                            out)
+
+
+@_inline
+def _x_dot_at_attitude_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, geo_row: int,
+                            fins: FloatArray, x_w: float, m_inv: FloatArray, cphi: float, sphi: float, cth: float,
+                            sth: float, cpsi: float, spsi: float, force: FloatArray, term: FloatArray,
+                            rot: FloatArray, trans: FloatArray, out: FloatArray) -> None:
+    """:func:`x_dot_into` given the cosines and sines of the state's roll, pitch and yaw, taken once for R, T and g.
+
+    The force sums its terms in x_dot's order, ((tau_c + tau_lift) - C nu) - D nu - g.
+    """
     tau_lift_into(prm, x, 6, fins, force)
     for i in range(6):
         force[i] = tau_c[i] + force[i]
@@ -724,7 +732,7 @@ def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArra
     _restoring_into(prm, x[2], cphi, sphi, cth, sth, x_w, term)
     for i in range(6):
         force[i] -= term[i]
-    _rotation_into(cphi, sphi, cth, sth, math.cos(psi), math.sin(psi), rot)
+    _rotation_into(cphi, sphi, cth, sth, cpsi, spsi, rot)
     _euler_rates_into(cphi, sphi, cth, sth / cth, trans)  # tan(theta) from the sine and cosine at hand
     for i in range(3):
         out[i] = rot[i, 0] * x[6] + rot[i, 1] * x[7] + rot[i, 2] * x[8]
@@ -734,6 +742,29 @@ def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArra
         for j in range(6):
             acc += m_inv[i, j] * force[j]
         out[6 + i] = acc
+
+
+# Up to this step (rad) an angle's cosine and sine come from those of the angle it stepped from (cos_sin_on):
+# the series' first omitted terms, d^9 / 9! and d^10 / 10!, stay under 6e-18 there, 3 % of the spacing of doubles
+# near 1 (2^-52). Against 120-bit references over 1e5 random angles and steps, the error was at most half that
+# spacing; math.sin of the stage's rounded angle was off by up to 31 of them for angles near 100 rad.
+SMALL_ANGLE_STEP = 0.05
+
+
+@_inline
+def cos_sin_on(c0: float, s0: float, d: float, angle: float) -> tuple[float, float]:
+    """cos and sin of ``angle`` (rad), which is ``d`` (rad) on from an angle of cosine ``c0`` and sine ``s0``.
+
+    cos(a + d) = cos a - (cos a (1 - cos d) + sin a sin d), sin(a + d) = sin a + (cos a sin d - sin a (1 - cos d)),
+    with sin d and 1 - cos d from their Taylor series to d^7 and d^8 for |d| <= SMALL_ANGLE_STEP; math.cos and
+    math.sin of ``angle`` beyond it. Written as a correction to cos a and sin a, so that it keeps their accuracy.
+    """
+    if not abs(d) <= SMALL_ANGLE_STEP:
+        return math.cos(angle), math.sin(angle)
+    d2 = d * d
+    sin_d = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))))
+    vers_d = d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0 - d2 * (1.0 / 40320.0))))
+    return c0 - (c0 * vers_d + s0 * sin_d), s0 + (c0 * sin_d - s0 * vers_d)
 
 
 @_jit
@@ -805,15 +836,26 @@ def rk4_step_into(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatAr
     half = 0.5 * dt
     for i in range(N_STATE):
         y[i] = x[i]
+    # A stage's attitude is the step's own moved on by c k (a thousandth of a radian at a few rad/s): its
+    # cosines and sines follow from the step's by the angle-sum formula (cos_sin_on), 6 multiplications and
+    # a few more for each series, where sincos took a third of the step's libm time (docs/benchmarks.md).
+    cphi0, sphi0 = math.cos(x[3]), math.sin(x[3])
+    cth0, sth0 = math.cos(x[4]), math.sin(x[4])
+    cpsi0, spsi0 = math.cos(x[5]), math.sin(x[5])
+    cphi, sphi, cth, sth, cpsi, spsi = cphi0, sphi0, cth0, sth0, cpsi0, spsi0
     # The four stages share one call site: numba types an inlined body once per site, and four sites
     # of x_dot_into more than doubled the cold compile of the simulator's kernels (15 s to 34 s).
     for stage in range(4):
         k = work[stage]
-        x_dot_into(y, prm, tau_c, work, GEO_ROW, fins, x_w, m_inv, force, term, rot, trans, k)
+        _x_dot_at_attitude_into(y, prm, tau_c, work, GEO_ROW, fins, x_w, m_inv, cphi, sphi, cth, sth, cpsi, spsi,
+                                force, term, rot, trans, k)
         if stage < 3:
             c = dt if stage == 2 else half
             for i in range(N_STATE):
                 y[i] = x[i] + c * k[i]
+            cphi, sphi = cos_sin_on(cphi0, sphi0, c * k[3], y[3])
+            cth, sth = cos_sin_on(cth0, sth0, c * k[4], y[4])
+            cpsi, spsi = cos_sin_on(cpsi0, spsi0, c * k[5], y[5])
     sixth = dt / 6.0
     for i in range(N_STATE):
         out[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
