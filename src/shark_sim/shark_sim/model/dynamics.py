@@ -745,10 +745,11 @@ def _x_dot_at_attitude_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, g
 
 
 # Up to this step (rad) an angle's cosine and sine come from those of the angle it stepped from (cos_sin_on):
-# the series' first omitted terms, d^9 / 9! and d^10 / 10!, stay under 6e-18 there, 3 % of the spacing of doubles
-# near 1 (2^-52). Against 120-bit references over 1e5 random angles and steps, the error was at most half that
-# spacing; math.sin of the stage's rounded angle was off by up to 31 of them for angles near 100 rad.
-SMALL_ANGLE_STEP = 0.05
+# the series' first omitted terms, d^7 / 7! and d^6 / 6!, stay under 6e-18 there, 3 % of the spacing of doubles
+# near 1 (2^-52). A stage moves the attitude by c k, half a step or a step of its rates: 4e-3 rad at 4 rad/s.
+# Against 120-bit references over 1e5 random angles and steps, the error was at most half that spacing;
+# math.sin of the stage's rounded angle was off by up to 31 of them for angles near 100 rad.
+SMALL_ANGLE_STEP = 4e-3
 
 
 @_inline
@@ -756,14 +757,14 @@ def cos_sin_on(c0: float, s0: float, d: float, angle: float) -> tuple[float, flo
     """cos and sin of ``angle`` (rad), which is ``d`` (rad) on from an angle of cosine ``c0`` and sine ``s0``.
 
     cos(a + d) = cos a - (cos a (1 - cos d) + sin a sin d), sin(a + d) = sin a + (cos a sin d - sin a (1 - cos d)),
-    with sin d and 1 - cos d from their Taylor series to d^7 and d^8 for |d| <= SMALL_ANGLE_STEP; math.cos and
+    with sin d and 1 - cos d from their Taylor series to d^5 and d^4 for |d| <= SMALL_ANGLE_STEP; math.cos and
     math.sin of ``angle`` beyond it. Written as a correction to cos a and sin a, so that it keeps their accuracy.
     """
     if not abs(d) <= SMALL_ANGLE_STEP:
         return math.cos(angle), math.sin(angle)
     d2 = d * d
-    sin_d = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))))
-    vers_d = d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0 - d2 * (1.0 / 40320.0))))
+    sin_d = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0)))
+    vers_d = d2 * (0.5 - d2 * (1.0 / 24.0))
     return c0 - (c0 * vers_d + s0 * sin_d), s0 + (c0 * sin_d - s0 * vers_d)
 
 
