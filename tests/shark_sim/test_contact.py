@@ -9,7 +9,7 @@ import pytest
 
 from shark_control import gait
 from shark_description.parameters import SharkParameters
-from shark_sim.contact import ContactLog, hull_points, resolve
+from shark_sim.contact import ContactLog, _clearance, hull_points, resolve
 from shark_sim.model.dynamics import R_zyx
 from shark_sim.model.vehicle import Vehicle
 from shark_sim.terrain import HeightMap, flat_seabed
@@ -81,3 +81,26 @@ def test_a_collision_is_counted_once_while_the_contact_lasts() -> None:
     assert log.note(4.5, True), 'clear for over a second, then a new contact'
     assert log.collisions == 2
     assert math.isclose(log.separation, 1.0)
+
+
+def test_the_compiled_clearance_is_the_hulls_height_over_the_seabed(params: SharkParameters,
+                                                                    rng: np.random.Generator) -> None:
+    # resolve's pre-check over a bumpy seabed: the deepest hull point's height above it, as the
+    # height map's own depth gives it at each point, for attitudes all round.
+    axis = np.arange(-40, 41) * 0.25
+    north, east = np.meshgrid(axis, axis, indexing='ij')
+    hmap = HeightMap.centred(6.0 + 0.8 * np.sin(north) * np.cos(0.7 * east), 0.25)
+    points = hull_points(params)
+    contacts = 0
+    for _ in range(200):
+        x = np.zeros(12)
+        x[:3] = rng.uniform(-5.0, 5.0), rng.uniform(-5.0, 5.0), rng.uniform(4.0, 7.0)
+        x[3:6] = rng.uniform(-math.pi, math.pi, 3)
+        world = x[:3] + points @ R_zyx(x[3], x[4], x[5]).T
+        height = -float(np.max(world[:, 2] - hmap.depth_ned(world[:, 0], world[:, 1])))
+        assert _clearance(x, points, hmap.depth, hmap.north0, hmap.east0, hmap.resolution) == pytest.approx(
+            height, abs=1e-12)
+        _, contact = resolve(x, points, hmap)
+        assert (contact is None) == (height > 0.0) or abs(height) < 1e-9
+        contacts += contact is not None
+    assert 20 < contacts < 180, 'states both clear of the seabed and into it'

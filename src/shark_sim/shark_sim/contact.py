@@ -66,6 +66,8 @@ def resolve(x: FloatArray, points: FloatArray, seabed: HeightMap,
     """
     if x[2] + (reach(points) if points_reach is None else points_reach) < seabed.shallowest:
         return x, None  # clear of the shallowest point of the map: the usual case, decided at once
+    if _clearance(x, points, seabed.depth, seabed.north0, seabed.east0, seabed.resolution) > _CLEAR_MARGIN:
+        return x, None  # deeper than the reef's top but clear of the seabed under it, decided in one compiled call
     out = np.array(x, dtype=np.float64)
     rot = R_zyx(out[3], out[4], out[5])
     first: Contact | None = None
@@ -86,6 +88,26 @@ def resolve(x: FloatArray, points: FloatArray, seabed: HeightMap,
         if into < 0.0:
             out[6:9] -= rot.T @ (into * normal)
     return out, first
+
+
+# m: a point this far above the seabed is clear of it however the full check below rounds its position (about
+# 1e-15 m), so the compiled pre-check decides only where the check itself would find no contact.
+_CLEAR_MARGIN = 1e-9
+
+
+@cached_njit(nogil=True)
+def _clearance(x: FloatArray, points: FloatArray, grid: FloatArray, north0: float, east0: float,
+               resolution: float) -> float:
+    """How far (m) the hull's deepest point lies above the seabed at state ``x`` (12,); negative: below it."""
+    rot = R_zyx(x[3], x[4], x[5])
+    deepest = -math.inf
+    for k in range(points.shape[0]):
+        px, py, pz = points[k, 0], points[k, 1], points[k, 2]
+        north = x[0] + rot[0, 0] * px + rot[0, 1] * py + rot[0, 2] * pz
+        east = x[1] + rot[1, 0] * px + rot[1, 1] * py + rot[1, 2] * pz
+        depth = x[2] + rot[2, 0] * px + rot[2, 1] * py + rot[2, 2] * pz
+        deepest = max(deepest, depth - bilinear_at(grid, north0, east0, resolution, north, east))
+    return float(-deepest)
 
 
 @cached_njit(nogil=True)
