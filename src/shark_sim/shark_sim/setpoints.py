@@ -31,17 +31,22 @@ def servo_setpoint(names: Sequence[str], position: Sequence[float], velocity: Se
     """
     if list(names) != list(expected):
         return f'names {list(names)}, expected {list(expected)}'
-    positions = np.asarray(position, dtype=np.float64)
-    rates = np.asarray(velocity, dtype=np.float64) if len(velocity) else np.zeros(len(expected))
-    if positions.shape != (len(expected),) or rates.shape != (len(expected),):
-        return f'need {len(expected)} positions (and velocities)'
-    for name, value in zip(expected + expected, np.concatenate([positions, rates]), strict=True):
-        if not math.isfinite(value):
-            return f'{name} is {value}'
-    for name, value in zip(expected, positions, strict=True):
-        if abs(value) > limit + 1e-9:
-            return f'{name} position {value:.4f} rad beyond the servo range +-{limit:.4f} rad'
-    return np.stack([positions, rates])
+    count = len(expected)
+    if len(position) != count or len(velocity) not in (0, count):
+        return f'need {count} positions (and velocities)'
+    setpoint = np.zeros((2, count))
+    setpoint[0] = position
+    if len(velocity):
+        setpoint[1] = velocity
+    # Checked whole, as arrays: a setpoint arrives every servo frame, and the usual one passes.
+    if not np.isfinite(setpoint).all():
+        row, column = np.argwhere(~np.isfinite(setpoint))[0]
+        return f'{expected[column]} is {setpoint[row, column]}'
+    beyond = np.abs(setpoint[0]) > limit + 1e-9
+    if beyond.any():
+        column = int(np.argmax(beyond))  # the first beyond the range
+        return f'{expected[column]} position {setpoint[0, column]:.4f} rad beyond the servo range +-{limit:.4f} rad'
+    return setpoint
 
 
 def weight_position(position: float, travel: float) -> str | None:
