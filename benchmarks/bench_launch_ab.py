@@ -79,6 +79,11 @@ def main() -> int:
     for name, values in results.items():
         wall, after_start, cpu = (statistics.median(v[i] for v in values) for i in range(3))
         print(f'{name:6s} median {wall:.1f} s in all, {after_start:.1f} s after lockstep engaged, {cpu:.1f} CPU s')
+    # Each run of after against the run of before beside it: the load changes less within a pair than over the set.
+    ratios = [[a[i] / b[i] for b, a in zip(results['before'], results['after'], strict=True)] for i in range(3)]
+    wall, after_start, cpu = (statistics.median(r) for r in ratios)
+    print(f'after / before, median of the runs in pairs: {wall:.3f} in all, {after_start:.3f} after lockstep, '
+          f'{cpu:.3f} CPU')
     return 0
 
 
