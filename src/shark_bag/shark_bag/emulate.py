@@ -32,8 +32,8 @@ from shark_sim.excitation import Leg
 from shark_sim.model.vehicle import DofSet, pack
 from shark_sim.outputs import Odometry, SensorMessages
 from shark_sim.sensors import SensorSuite
-from shark_sim.wire import Template
 from shark_types import ros2_msgdef, type_hash
+from shark_types.wire import Template
 
 FloatArray = NDArray[np.float64]
 _NS = 1_000_000_000

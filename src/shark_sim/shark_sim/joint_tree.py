@@ -3,7 +3,7 @@
 :func:`read_joints` reads each joint's origin, axis and type from the URDF;
 :class:`JointTree` turns the servo bank's angles and the weight's position into
 sensor_msgs/JointState and the tf2 transforms along those joints (REP-105: odom ->
-base_link -> the links), as CDR bytes (:mod:`shark_sim.wire`). Angles in rad,
+base_link -> the links), as CDR bytes (:mod:`shark_types.wire`). Angles in rad,
 positions in m, stamps in ns.
 """
 
@@ -18,8 +18,8 @@ from numpy.typing import NDArray
 
 from shark_sim.frames import axis_angle_quaternion, quaternion_from_matrix, quaternion_multiply, rpy_matrix
 from shark_sim.jit import cached_njit
-from shark_sim.wire import Template
 from shark_types import typestore
+from shark_types.wire import Template
 
 FloatArray = NDArray[np.float64]
 _XYZ, _XYZW = ('x', 'y', 'z'), ('x', 'y', 'z', 'w')

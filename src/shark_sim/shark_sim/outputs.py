@@ -1,4 +1,4 @@
-"""The simulator's sensor and ground-truth messages, built as CDR bytes (:mod:`shark_sim.wire`).
+"""The simulator's sensor and ground-truth messages, built as CDR bytes (:mod:`shark_types.wire`).
 
 :class:`SensorMessages` turns sensor samples into Imu, MagneticField, FluidPressure,
 PoseWithCovarianceStamped (depth from pressure) and Range, each covariance from the
@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from shark_description.parameters import SharkParameters
 from shark_sim.frames import odometry_numbers
 from shark_sim.sensors import ImuSample, SensorSuite
-from shark_sim.wire import Template
+from shark_types.wire import Template
 
 FloatArray = NDArray[np.float64]
 ULTRASOUND = 0  # sensor_msgs/Range radiation_type

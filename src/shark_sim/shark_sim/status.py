@@ -1,7 +1,7 @@
 """The simulator's status messages as CDR bytes: battery, failsafe, seabed, collisions.
 
 BatteryState keeps one byte layout (four cells, empty strings), so it is a
-:class:`shark_sim.wire.Template` written in place once a second; the others are
+:class:`shark_types.wire.Template` written in place once a second; the others are
 rare (on a change, once at start) and are serialized whole.
 """
 
@@ -15,8 +15,8 @@ import numpy as np
 from shark_description.parameters import SharkParameters
 from shark_sim.battery import BatteryReading
 from shark_sim.failsafe import Monitor
-from shark_sim.wire import Template
 from shark_types import typestore
+from shark_types.wire import Template
 
 _NS = 1_000_000_000
 # sensor_msgs/BatteryState constants

@@ -9,6 +9,8 @@ rmw_cyclonedds' own libddsc) never load pip's cyclonedds:
 - :class:`TypeHash` and :func:`rihs01_text`: a hash as rclpy reports it, and the
   RIHS01 string of whatever a backend reports;
 - :func:`ros2_msgdef`: the ``ros2msg`` text rosbag2 stores as an MCAP schema.
+- :mod:`shark_types.wire`: messages as preallocated CDR bytes filled from numpy, which
+  both backends publish as they are (the simulator's outputs, the controllers' setpoints).
 """
 
 from __future__ import annotations

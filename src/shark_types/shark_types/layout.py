@@ -5,7 +5,7 @@ its own size counted from after the 4-byte encapsulation header. Strings and
 sequences carry a uint32 length first, so offsets depend on those lengths, which one
 sample fixes: every message with the same lengths shares the sample's layout. The
 bag tools read many messages through it (:mod:`shark_bag.columns`); the simulator
-writes its messages through it (:mod:`shark_sim.wire`).
+writes its messages through it (:mod:`shark_types.wire`).
 
 Paths are dotted attribute names; an element of a sequence of messages is
 ``name[i]`` (``transforms[2].transform.rotation.w``); a numeric sequence or fixed

@@ -1,11 +1,10 @@
-"""The simulator's preallocated CDR messages are rosbags' serialize_cdr of the same message."""
+"""The simulator's messages, preallocated CDR (shark_types.wire), are rosbags' serialize_cdr of the same message."""
 
 from __future__ import annotations
 
 from typing import Any
 
 import numpy as np
-import pytest
 
 from shark_description.parameters import SharkParameters
 from shark_description.urdf import default_urdf_file
@@ -13,7 +12,6 @@ from shark_sim.frames import R_enu_flu
 from shark_sim.joint_tree import JointTree, read_joints
 from shark_sim.outputs import Clock, Odometry, SensorMessages
 from shark_sim.sensors import ImuSample, SensorSuite
-from shark_sim.wire import Template
 from shark_types import typestore
 
 STORE = typestore()
@@ -124,21 +122,3 @@ def test_joints_tf_odometry_clock() -> None:
         transforms=[_transform(j.parent, j.child, j.xyz, j.quaternion) for j in fixed]))
     assert Clock().message(NS) == _cdr(T['rosgraph_msgs/msg/Clock'](
         clock=T['builtin_interfaces/msg/Time'](sec=12, nanosec=345_678_901)))
-
-
-def test_writers_store_each_type_where_the_message_has_it() -> None:
-    template = Template('sensor_msgs/msg/BatteryState',
-                        {'header.frame_id': 'battery', 'cell_voltage': np.zeros(3, np.float32)})
-    floats = template.writer(['voltage', 'current', 'cell_voltage'])
-    status = template.writer(['power_supply_status', 'power_supply_technology'])
-    floats(np.array([16.8, -2.5, 4.1, 4.2, 4.3]))  # doubles in, float32 fields: numpy's rounding
-    status([2, 3])
-    message = STORE.deserialize_cdr(template.payload(), 'sensor_msgs/msg/BatteryState')
-    assert message.voltage == np.float32(16.8)
-    assert message.current == np.float32(-2.5)
-    assert message.cell_voltage.tolist() == np.array([4.1, 4.2, 4.3], dtype=np.float32).tolist()
-    assert (message.power_supply_status, message.power_supply_technology) == (2, 3)
-    assert message.header.frame_id == 'battery', 'the fields not written stay'
-    assert message.percentage == 0.0, 'the fields not written stay'
-    with pytest.raises(ValueError, match='5 values expected, got 4'):
-        floats(np.zeros(4))
