@@ -10,6 +10,7 @@
   <exec_depend>shark_description</exec_depend>
   <exec_depend>shark_backend</exec_depend>
   <exec_depend>shark_interfaces</exec_depend>
+  <exec_depend>shark_types</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>

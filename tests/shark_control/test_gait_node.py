@@ -7,9 +7,17 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 import pytest
 
 from shark_backend import InvalidParameterValueException, Parameter
+from shark_description.joints import TAIL_JOINTS
+from shark_types import typestore
+
+
+def decoded(payload: bytes) -> Any:
+    """A setpoint gait_node published: CDR bytes, under either backend."""
+    return typestore().deserialize_cdr(payload, 'sensor_msgs/msg/JointState')
 
 
 def make(ros_init: Callable[..., None], *args: str) -> Any:
@@ -17,6 +25,22 @@ def make(ros_init: Callable[..., None], *args: str) -> Any:
 
     ros_init(*args)
     return GaitNode()
+
+
+def test_a_setpoint_is_the_cdr_of_its_joint_state() -> None:
+    from shark_control.gait_node import joint_setpoint
+
+    store = typestore()
+    setpoint = joint_setpoint(TAIL_JOINTS)
+    setpoint.stamp(12_345_678_901)
+    setpoint.writer(['position', 'velocity'])([0.1, -0.2, 0.3, 1.5, -2.5, 3.5])
+    types = store.types
+    expected = types['sensor_msgs/msg/JointState'](
+        header=types['std_msgs/msg/Header'](stamp=types['builtin_interfaces/msg/Time'](sec=12, nanosec=345_678_901),
+                                            frame_id=''),
+        name=list(TAIL_JOINTS), position=np.array([0.1, -0.2, 0.3]), velocity=np.array([1.5, -2.5, 3.5]),
+        effort=np.zeros(0))
+    assert setpoint.payload() == bytes(store.serialize_cdr(expected, 'sensor_msgs/msg/JointState'))
 
 
 def test_declared_overrides_are_validated(ros_init: Callable[..., None]) -> None:
@@ -36,7 +60,7 @@ def test_set_parameters_refuse_with_a_reason_and_act(ros_init: Callable[..., Non
         results = node.set_parameters([Parameter('frequency', value=0.8), Parameter('enable', value=True)])
         assert all(r.successful for r in results)
         setpoints: list[Any] = []
-        node._tail_pub.publish = setpoints.append
+        node._tail_pub.publish = lambda payload: setpoints.append(decoded(payload))
         for _ in range(60):  # 0.6 s of ticks: the beat integrates the time that passes
             node._tick(node._now_ns())
             time.sleep(0.01)
@@ -99,7 +123,7 @@ def test_with_an_autopilot_a_frame_waits_for_its_tick_and_takes_its_command(ros_
     node = make(ros_init, '-p', 'lockstep_autopilot_rate:=20.0')
     try:
         sent: list[Any] = []
-        node._tail_pub.publish = sent.append
+        node._tail_pub.publish = lambda payload: sent.append(decoded(payload))
         node._fin_pub.publish = lambda msg: None
         ms = 1_000_000
         node._frames.fire('tail', 60 * ms)
@@ -110,7 +134,7 @@ def test_with_an_autopilot_a_frame_waits_for_its_tick_and_takes_its_command(ros_
         pose = message('geometry_msgs/msg/PoseStamped')()
         pose.header.stamp = Time(nanoseconds=50 * ms).to_msg()
         node._on_autopilot_pose(pose)
-        assert [Time.from_msg(msg.header.stamp).nanoseconds for msg in sent] == [60 * ms]
+        assert [msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec for msg in sent] == [60 * ms]
         assert list(node._command) == [1.0, 0.0, 1.0], "the tick's command is in force at the frame"
         (frozen,) = node.set_parameters([Parameter('lockstep_autopilot_rate', value=10.0)])
         assert not frozen.successful

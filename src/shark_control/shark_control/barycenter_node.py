@@ -29,6 +29,7 @@ from shark_backend.counting import PublishCounts
 from shark_control import stepper
 from shark_control.commands import AUTOPILOT_POSE_QOS, COMMAND_QOS, AutopilotTicks, CommandQueue, HeldFrames
 from shark_description.parameters import ROBOT_PARAMETERS_DESCRIPTION, load_parameter_string
+from shark_types.wire import Template
 
 BarycenterCommand = message('shark_interfaces/msg/BarycenterCommand')
 BarycenterState = message('shark_interfaces/msg/BarycenterState')
@@ -56,6 +57,10 @@ class BarycenterNode(PublishCounts, Node):
         self._after_homing: float | None = None
         self._queued = CommandQueue()  # valid targets until their stamp
         self._dt = 1.0 / bary.update_rate  # the device's control loop: the robot's rate, not the node's
+        # Each tick's state is written into preallocated CDR bytes, as gait_node's setpoints are.
+        self._message = Template('shark_interfaces/msg/BarycenterState', {})
+        self._motion = self._message.writer(['position', 'target', 'velocity'])
+        self._flags = self._message.writer(['moving', 'at_limit', 'homed'])
         self._pub = self.create_counted_publisher(BarycenterState, 'barycenter/state', 10)
         self.create_subscription(BarycenterCommand, 'barycenter/command', self._on_command, COMMAND_QOS)
         autopilot_rate = float(self.get_parameter('lockstep_autopilot_rate').value)
@@ -96,15 +101,12 @@ class BarycenterNode(PublishCounts, Node):
             self.get_logger().info('homed')
             if self._after_homing is not None:
                 self._state = stepper.with_target(self._state, self._config, self._after_homing)
-        msg = BarycenterState()
-        msg.header.stamp = Time(nanoseconds=now_ns).to_msg()
-        msg.position = self._state.position_m(self._config)
-        msg.target = self._state.target / self._config.steps_per_meter
-        msg.velocity = self._state.velocity / self._config.steps_per_meter
-        msg.moving = self._state.moving()
-        msg.at_limit = self._state.at_limit(self._config)
-        msg.homed = self._state.mode is stepper.StepperMode.READY
-        self._pub.publish(msg)
+        self._message.stamp(now_ns)
+        self._motion((self._state.position_m(self._config), self._state.target / self._config.steps_per_meter,
+                      self._state.velocity / self._config.steps_per_meter))
+        self._flags((self._state.moving(), self._state.at_limit(self._config),
+                     self._state.mode is stepper.StepperMode.READY))
+        self._pub.publish(self._message.payload())
 
 
 def main(args: list[str] | None = None) -> int:

@@ -36,10 +36,18 @@ from shark_control import gait
 from shark_control.commands import AUTOPILOT_POSE_QOS, COMMAND_QOS, AutopilotTicks, CommandQueue, HeldFrames
 from shark_description.joints import FIN_JOINTS, TAIL_JOINTS
 from shark_description.parameters import ROBOT_PARAMETERS_DESCRIPTION, load_parameter_string
+from shark_types.wire import Template
 
 GaitCommand = message('shark_interfaces/msg/GaitCommand')
 JointState = message('sensor_msgs/msg/JointState')
 PoseStamped = message('geometry_msgs/msg/PoseStamped')
+
+
+def joint_setpoint(joints: tuple[str, ...]) -> Template:
+    """A JointState setpoint for ``joints``, positions and rates (rad, rad/s), as CDR bytes to fill each frame."""
+    count = len(joints)
+    return Template('sensor_msgs/msg/JointState',
+                    {'name': list(joints), 'position': np.zeros(count), 'velocity': np.zeros(count)})
 
 
 def command_error(frequency: float, offset: float, fin_angle: float, max_frequency: float, max_offset: float,
@@ -96,6 +104,12 @@ class GaitNode(PublishCounts, Node):
         self._dt = 1.0 / self._robot.joint_servo.update_rate
         # Compile (or load) the gait law now: inside the first tick it would stall the setpoints for a second.
         gait.gait_update(self._state, self._command, self._law, self._dt)
+        # Each frame's setpoint is written into preallocated CDR bytes, which both backends publish as they
+        # are: a JointState built and serialized took 33 us a message, this 2 us (docs/benchmarks.md).
+        self._tail_setpoint = joint_setpoint(TAIL_JOINTS)
+        self._tail_values = self._tail_setpoint.writer(['position', 'velocity'])
+        self._fin_setpoint = joint_setpoint(FIN_JOINTS)
+        self._fin_angles = self._fin_setpoint.writer(['position'])
         self._tail_pub = self.create_counted_publisher(JointState, 'tail/setpoint', 10)
         self._fin_pub = self.create_counted_publisher(JointState, 'fins/setpoint', 10)
         self.create_subscription(GaitCommand, 'gait/command', self._on_command, COMMAND_QOS)
@@ -162,24 +176,17 @@ class GaitNode(PublishCounts, Node):
         if dt <= 0.0:
             return
         self._state, kin = gait.gait_update(self._state, self._command, self._law, dt)
-        stamp = Time(nanoseconds=now_ns).to_msg()
-        tail = JointState()
-        tail.header.stamp = stamp
-        tail.name = list(TAIL_JOINTS)
-        tail.position = [float(v) for v in kin[:3]]
-        tail.velocity = [float(v) for v in kin[3:6]]
-        self._tail_pub.publish(tail)
+        self._tail_setpoint.stamp(now_ns)
+        self._tail_values(kin[:6])  # the joints' angles, then their rates
+        self._tail_pub.publish(self._tail_setpoint.payload())
 
     def _fin_tick(self, now_ns: int) -> None:
         due = self._queued_fin.due(now_ns)
         if due:
             self._fin = due[-1]
-        fins = JointState()
-        fins.header.stamp = Time(nanoseconds=now_ns).to_msg()
-        fins.name = list(FIN_JOINTS)
-        fins.position = [self._fin, self._fin]
-        fins.velocity = [0.0, 0.0]
-        self._fin_pub.publish(fins)
+        self._fin_setpoint.stamp(now_ns)
+        self._fin_angles((self._fin, self._fin))  # their rates stay 0: the fins hold the angle
+        self._fin_pub.publish(self._fin_setpoint.payload())
 
 
 def main(args: list[str] | None = None) -> int:
