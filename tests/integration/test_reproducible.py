@@ -32,7 +32,7 @@ from tests.integration.probe import stop_node
 pytestmark = pytest.mark.slow
 
 SIM_TOPICS = ('/imu/data', '/imu/mag', '/depth/pressure', '/depth/pose', '/altimeter/range', '/joint_states', '/odom',
-              '/tf', '/tf_static', '/clock')
+              '/tf', '/tf_static', '/clock', '/battery/state', '/failsafe/status', '/sim/collisions', '/sim/terrain')
 SCALE = 0.2  # of each phase's duration: 18 s of phases after the 3 s start delay
 START_DELAY = 3.0  # the mission's default, s
 # The launcher stops the graph once the mission is over, at a time that differs between runs: compare what
@@ -88,12 +88,15 @@ def run_graph(what: str, env: dict[str, str], params: Path, bag: Path, *extra: s
 
 
 def _sim_time(topic: str, msg: Any) -> float:
+    """The sim time (s) a message stands for; 0 for one with no stamp (the collision count), kept whatever the end."""
     if topic == '/clock':
         stamp = msg.clock
     elif topic in ('/tf', '/tf_static'):
         stamp = msg.transforms[0].header.stamp
-    else:
+    elif hasattr(msg, 'header'):
         stamp = msg.header.stamp
+    else:
+        return 0.0
     return float(stamp.sec) + float(stamp.nanosec) * 1e-9
 
 

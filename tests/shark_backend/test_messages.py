@@ -76,3 +76,19 @@ def test_bad_messages_raise_a_clear_error() -> None:
         m.message_class('nope_msgs/msg/Nothing')
     with pytest.raises(m.MessageTypeError, match='cannot deserialize'):
         m.deserialize(b'\x00\x01\x00\x00\x01', 'sensor_msgs/msg/Imu')
+
+
+def test_a_payload_goes_out_padded_with_zeros_to_a_whole_word() -> None:
+    # As rmw_cyclonedds pads every sample: Cyclone sends whole 4-byte words, and the bytes past a payload's
+    # end were whatever memory held (a bag's /battery/state ended in '.su' in one run, in zeros in the next).
+    from shark_backend.dds.messages import padded
+
+    for size in range(4, 13):
+        payload = bytes(range(1, size + 1))
+        out = padded(payload)
+        assert len(out) % 4 == 0
+        assert len(out) - size < 4
+        assert out[:size] == payload
+        assert out[size:] == bytes(len(out) - size)
+    aligned = bytes(8)
+    assert padded(aligned) is aligned, 'a whole number of words goes out as it is, uncopied'

@@ -153,3 +153,23 @@ def test_discovery_info_names_the_node(wire: DomainParticipant) -> None:
                                                  'set_parameters_atomically', 'describe_parameters',
                                                  'get_parameter_types')} <= topics
 
+
+
+def test_samples_end_in_zeros_to_a_whole_word(wire: DomainParticipant) -> None:
+    # As rmw_cyclonedds sends them: a payload that ends mid-word is padded with zeros, not with what memory
+    # held after it, so that the same message has the same bytes in every run (and every bag).
+    from shark_types import typestore
+
+    store = typestore()
+    latched = Qos(Policy.Reliability.Reliable(0), Policy.Durability.TransientLocal, Policy.History.KeepLast(1))
+    reliable = Qos(Policy.Reliability.Reliable(0), Policy.History.KeepLast(10))
+    samples = [('shark_interfaces/msg/FailsafeStatus', data) for data in raw_samples(
+        wire, 'rt/failsafe/status', 'shark_interfaces/msg/FailsafeStatus', latched, 1)]
+    samples += [('sensor_msgs/msg/BatteryState', data) for data in raw_samples(
+        wire, 'rt/battery/state', 'sensor_msgs/msg/BatteryState', reliable, 2)]
+    assert len(samples) >= 3
+    for typename, data in samples:
+        exact = len(bytes(store.serialize_cdr(store.deserialize_cdr(data, typename), typename)))
+        assert exact % 4 != 0, f'{typename}: a payload that ends mid-word'
+        assert len(data) % 4 == 0
+        assert data[exact:] == bytes(len(data) - exact), f'{typename}: {data[exact:].hex()} after the payload'

@@ -227,6 +227,17 @@ def serialize(message: object, typename: str) -> bytes:
         raise MessageTypeError(f'cannot serialize a {typename}: {err}') from err
 
 
+def padded(payload: bytes) -> bytes:
+    """``payload`` with zeros to a whole number of 4-byte words, as rmw_cyclonedds (Jazzy) sends every sample.
+
+    Cyclone sends samples in whole words; a payload that ends mid-word goes out with what memory
+    holds after its end, which made the same message's bytes differ from run to run. The header's
+    options stay 0, as rmw_cyclonedds leaves them, and CDR readers ignore the trailing zeros.
+    """
+    pad = -len(payload) % 4
+    return payload + bytes(pad) if pad else payload
+
+
 def deserialize(data: bytes | memoryview, typename: str) -> object:
     """A message from CDR bytes (rosbags' dataclass: same fields as the generated class)."""
     try:

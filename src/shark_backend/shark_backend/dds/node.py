@@ -217,7 +217,7 @@ class _Context:
                 entry.writer_gid_seq = [gid(data=g) for g in [*(p.gid for p in node.publishers),
                                                               *(e.writer_gid for e in pairs)]]
                 info.node_entities_info_seq.append(entry)
-        ddspy_write(self._graph_writer._ref, messages.serialize(info, self._graph_type))
+        ddspy_write(self._graph_writer._ref, messages.padded(messages.serialize(info, self._graph_type)))
 
     def shutdown(self) -> None:
         with self.lock:
@@ -301,15 +301,15 @@ class Publisher:
         messages.serialize(msg_type(), self._typename)
 
     def publish(self, msg: object) -> None:
-        """Serialize and write ``msg``; CDR bytes (as rclpy accepts) go out as they are."""
+        """Serialize and write ``msg``; CDR bytes (as rclpy accepts) go out as they are, zero-padded to a word."""
         # Serialized payloads (a simulator's hundreds a sim second) go straight to the writer: Cyclone
-        # copies any contiguous buffer into its own sample, so neither a copy nor a check more is needed.
+        # copies any contiguous buffer into its own sample; only one that ends mid-word is copied, to pad it.
         if type(msg) is bytes:
-            ret = ddspy_write(self._ref, msg)
+            ret = ddspy_write(self._ref, messages.padded(msg))
         elif isinstance(msg, (bytearray, memoryview)):
-            ret = ddspy_write(self._ref, bytes(msg))
+            ret = ddspy_write(self._ref, messages.padded(bytes(msg)))
         else:
-            ret = ddspy_write(self._ref, messages.serialize(msg, self._typename))
+            ret = ddspy_write(self._ref, messages.padded(messages.serialize(msg, self._typename)))
         if ret < 0:
             raise BackendError(f'write on {self.topic_name} failed with DDS return code {ret}')
 

@@ -198,7 +198,7 @@ def _take(reader: DataReader, depth: int, what: str) -> list[tuple[bytes, Any]]:
 
 
 def _write(writer: DataWriter, data: bytes, what: str) -> None:
-    ret = ddspy_write(writer._ref, data)
+    ret = ddspy_write(writer._ref, messages.padded(data))
     if ret < 0:
         raise ServiceError(f'write on {what} failed with DDS return code {ret}')
 
