@@ -838,8 +838,8 @@ def rk4_step_into(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatAr
     for i in range(N_STATE):
         y[i] = x[i]
     # A stage's attitude is the step's own moved on by c k (a thousandth of a radian at a few rad/s): its
-    # cosines and sines follow from the step's by the angle-sum formula (cos_sin_on), 6 multiplications and
-    # a few more for each series, where sincos took a third of the step's libm time (docs/benchmarks.md).
+    # cosines and sines follow from the step's by the angle-sum formula (cos_sin_on), a few multiplications
+    # each, where 9 of the step's 16 sincos calls went (the batch 1.09x, docs/benchmarks.md).
     cphi0, sphi0 = math.cos(x[3]), math.sin(x[3])
     cth0, sth0 = math.cos(x[4]), math.sin(x[4])
     cpsi0, spsi0 = math.cos(x[5]), math.sin(x[5])
