@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shark_bag.columns import decode_columns
+from shark_bag.columns import decode_columns, header_seconds
 from shark_types import typestore
 from tests.shark_bag import build
 
@@ -83,3 +83,11 @@ def test_sequences_before_the_field_fall_back_to_the_deserializer() -> None:
 def test_unknown_field_is_named(rng: np.random.Generator) -> None:
     with pytest.raises(KeyError, match='no numeric field'):
         decode_columns(typestore(), IMU, [imu(rng)], ['orientation.q'])
+
+
+def test_header_seconds_are_the_stamps_in_seconds(rng: np.random.Generator) -> None:
+    raws = [imu(rng) for _ in range(50)]
+    columns = decode_columns(typestore(), IMU, raws, ['header.stamp.sec', 'header.stamp.nanosec'])
+    expected = [float(s) + float(n) * 1e-9 for s, n in zip(reference(raws, IMU, 'header.stamp.sec'),
+                                                           reference(raws, IMU, 'header.stamp.nanosec'), strict=True)]
+    np.testing.assert_array_equal(header_seconds(columns), expected)

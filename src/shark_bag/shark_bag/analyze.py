@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from rosbags.rosbag2 import Reader
 
 from shark_bag import survey
-from shark_bag.columns import decode_columns
+from shark_bag.columns import decode_columns, header_seconds
 from shark_bag.errors import BagError
 from shark_description.errors import ParameterError
 from shark_description.parameters import SharkParameters, add_robot_parameters_argument, load_parameter_files
@@ -93,11 +93,6 @@ _IMU = ('header.stamp.sec', 'header.stamp.nanosec', 'orientation.x', 'orientatio
 _PRESSURE = ('header.stamp.sec', 'header.stamp.nanosec', 'fluid_pressure')
 
 
-def _seconds(columns: dict[str, NDArray[Any]]) -> FloatArray:
-    nanoseconds = columns['header.stamp.nanosec'].astype(np.float64)
-    return columns['header.stamp.sec'].astype(np.float64) + nanoseconds * 1e-9
-
-
 def load(bag: Path) -> BagData:
     """Decode the topics the analysis uses from one bag folder."""
     store = typestore()
@@ -126,7 +121,7 @@ def load(bag: Path) -> BagData:
         raise BagError(f'{bag}: cannot read the bag: {err}') from err
     if len(raws['/odom']) < 2:
         raise BagError(f'{bag}: needs /odom to analyze, found {len(raws["/odom"])} messages')
-    odom_t = _seconds(odom)
+    odom_t = header_seconds(odom)
     logs = np.array(log_times['/odom'], dtype=np.float64)
     commands = []
     for log_time, msg in zip(log_times['/gait/command'], gait, strict=True):
@@ -142,10 +137,10 @@ def load(bag: Path) -> BagData:
         velocity=np.column_stack([odom[f'twist.twist.linear.{axis}'] for axis in 'xyz']),
         yaw_rate=odom['twist.twist.angular.z'],
         attitude=euler(*quaternion),
-        imu_t=_seconds(imu),
+        imu_t=header_seconds(imu),
         imu_yaw=np.unwrap(euler(*imu_quaternion)[:, 2]) if raws['/imu/data'] else np.zeros(0),
         imu_rate=imu['angular_velocity.z'],
-        pressure_t=_seconds(pressure),
+        pressure_t=header_seconds(pressure),
         pressure=pressure['fluid_pressure'],
         commands=sorted(commands),
         terrain=terrain,

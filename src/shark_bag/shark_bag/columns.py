@@ -95,3 +95,10 @@ def decode_columns(store: Typestore, typename: str, raws: Sequence[bytes], paths
         column = table[:, field.offset:field.offset + width].copy().view(f'<{field.dtype}')
         out[path] = column if field.count else column[:, 0]
     return out
+
+
+def header_seconds(columns: dict[str, NDArray[Any]]) -> NDArray[np.float64]:
+    """Each message's header stamp in s, from its decoded ``header.stamp.sec`` and ``header.stamp.nanosec``."""
+    nanoseconds = columns['header.stamp.nanosec'].astype(np.float64)
+    seconds: NDArray[np.float64] = columns['header.stamp.sec'].astype(np.float64) + nanoseconds * 1e-9
+    return seconds

@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 from rosbags.rosbag2 import Reader
 from scipy.optimize import least_squares
 
-from shark_bag.columns import decode_columns
+from shark_bag.columns import decode_columns, header_seconds
 from shark_bag.errors import BagError
 from shark_description.errors import ParameterError
 from shark_description.parameters import (
@@ -148,11 +148,6 @@ def _ned_euler(qx: FloatArray, qy: FloatArray, qz: FloatArray, qw: FloatArray) -
     return np.column_stack([phi, theta, psi])
 
 
-def _seconds(columns: dict[str, NDArray[Any]]) -> FloatArray:
-    nanoseconds = columns['header.stamp.nanosec'].astype(np.float64)
-    return columns['header.stamp.sec'].astype(np.float64) + nanoseconds * 1e-9
-
-
 _STAMP = ('header.stamp.sec', 'header.stamp.nanosec')
 _COLUMNS = {
     '/odom': ('nav_msgs/msg/Odometry', (*_STAMP, 'pose.pose.position.x', 'pose.pose.position.y',
@@ -184,7 +179,7 @@ def read_bag(bag: Path) -> dict[str, dict[str, NDArray[Any]]]:
         for topic, (typename, paths) in _COLUMNS.items():
             if raws[topic]:
                 columns = decode_columns(store, typename, raws[topic], paths)
-                out[topic] = {'t': _seconds(columns), **columns}
+                out[topic] = {'t': header_seconds(columns), **columns}
         for topic in _JOINT_STATES:
             msgs: list[Any] = [store.deserialize_cdr(raw, 'sensor_msgs/msg/JointState') for raw in raws[topic]]
             if msgs:
