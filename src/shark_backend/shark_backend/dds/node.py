@@ -305,11 +305,12 @@ class Publisher:
         # Serialized payloads (a simulator's hundreds a sim second) go straight to the writer: Cyclone
         # copies any contiguous buffer into its own sample; only one that ends mid-word is copied, to pad it.
         if type(msg) is bytes:
-            ret = ddspy_write(self._ref, messages.padded(msg))
+            payload = msg
         elif isinstance(msg, (bytearray, memoryview)):
-            ret = ddspy_write(self._ref, messages.padded(bytes(msg)))
+            payload = bytes(msg)
         else:
-            ret = ddspy_write(self._ref, messages.padded(messages.serialize(msg, self._typename)))
+            payload = messages.serialize(msg, self._typename)
+        ret = ddspy_write(self._ref, messages.padded(payload))
         if ret < 0:
             raise BackendError(f'write on {self.topic_name} failed with DDS return code {ret}')
 
