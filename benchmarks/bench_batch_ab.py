@@ -13,6 +13,9 @@ kernel's own work without OpenMP's threads spinning at the end of each compiled 
 (bench_batch.py gives the two-core throughput). The checkout after is also
 run with the emulator's tail cross flow and speed-scaled derivatives switched on
 (docs/turning.md), to price those terms.
+
+``--reproduction`` times shark-reproduce's own batch instead: its cases in both
+formulations (surge-sway-yaw, roll and pitch frozen, and 6-DOF) over 2 s of sim time.
 """
 
 from __future__ import annotations
@@ -31,29 +34,42 @@ params = load_parameters()
 if FLOW_TERMS:
     emulator = dataclasses.replace(params.formulations.emulator, tail_cross_flow=True, speed_scaled_derivatives=True)
     params = dataclasses.replace(params, formulations=dataclasses.replace(params.formulations, emulator=emulator))
-cases = [Case(f'c{i}', 0.6 + 0.0005 * i, 0.01 * (i % 20)) for i in range(1000)]
+if REPRODUCTION:
+    from shark_sim import reproduce
+    experiments = reproduce.load_experiments(reproduce.default_experiment_file(), params)
+    trim = reproduce.zero_lift_fin_angle(params)
+    cases = [case for f in reproduce.FORMULATIONS
+             for case in reproduce.build_cases(experiments, f, params.formulations.get(f).six_dof, trim)]
+    seconds = 2.0
+else:
+    cases = [Case(f'c{i}', 0.6 + 0.0005 * i, 0.01 * (i % 20)) for i in range(1000)]
+    seconds = 1.0
 simulate(params, cases[:2], 0.1)
 
 
 def measure():
     start = time.process_time()
-    simulate(params, cases, 1.0)
-    return 1000 * 1000 / (time.process_time() - start)
+    simulate(params, cases, seconds)
+    return len(cases) * round(seconds * 1000) / (time.process_time() - start)
 '''
 
 
-def side(name: str, checkout: Path, flow_terms: bool) -> Side:
-    """The batch of ``checkout`` with its own parameter file, the flow terms on or off."""
+def side(name: str, checkout: Path, flow_terms: bool, reproduction: bool) -> Side:
+    """The batch of ``checkout`` with its own parameter file, the flow terms on or off, on either mix of cases."""
     parameters = str(checkout / 'src' / 'shark_description' / 'config' / 'shark.yaml')
     env = (('SHARK_PARAMETERS', parameters), ('NUMBA_NUM_THREADS', '1'))
-    return Side(name, checkout, f'FLOW_TERMS = {flow_terms}\n' + CHILD, env)
+    return Side(name, checkout, f'FLOW_TERMS = {flow_terms}\nREPRODUCTION = {reproduction}\n' + CHILD, env)
 
 
 def main() -> int:
     parser = checkouts_parser(__doc__, 10, 'the checkout to compare with it (with formulations)')
+    parser.add_argument('--reproduction', action='store_true', help="shark-reproduce's cases instead of 1000 alike")
     args = parser.parse_args()
     before, after = args.before.resolve(), args.after.resolve()
-    sides = [side('before', before, False), side('after', after, False), side('after, flow terms on', after, True)]
+    mix = args.reproduction
+    sides = [side('before', before, False, mix), side('after', after, False, mix)]
+    if not mix:  # the reproduction runs each formulation as its parameter set has it
+        sides.append(side('after, flow terms on', after, True, mix))
     paired_rounds(sides, args.runs, 'case-steps per CPU s')
     return 0
 

@@ -243,6 +243,17 @@ def test_fin_lift_matches_the_paper_fit_at_1_m_s(params: SharkParameters, prm: n
     assert tau[2] - stab[2] == pytest.approx(lift)
 
 
+@pytest.mark.parametrize('u', [1.0, -0.5])
+def test_surface_forces_continuous_as_the_cross_flow_vanishes(prm: np.ndarray, u: float) -> None:
+    # With no cross flow at a surface its flow angle is exactly 0 from ahead (the step spares the atan there)
+    # and pi from behind; a cross flow of 1e-300 m/s changes no force by a bit.
+    fins = np.radians([10.0, -5.0])
+    still = dyn.tau_lift(prm, np.array([u, 0.2, 0.0, 0.0, 0.0, 0.3]), fins)
+    grazing = dyn.tau_lift(prm, np.array([u, 0.2, 1e-300, 0.0, 0.0, 0.3]), fins)
+    assert np.any(still != 0.0)
+    np.testing.assert_array_equal(still, grazing)
+
+
 def pack_without_fins(prm: np.ndarray) -> np.ndarray:
     out = prm.copy()
     out[dyn.P_SP] = 0.0

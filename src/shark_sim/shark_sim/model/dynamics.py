@@ -627,7 +627,10 @@ def _add_lifting_surface(out: FloatArray, vel: FloatArray, nu_at: int, rx: float
     if local_flow:
         # The flow angle atan2(w, u): for flow from ahead (u > 0) as atan(w / u), the same angle within an ulp
         # at a fraction of the cost of glibc's atan2, which the step calls twelve times (docs/benchmarks.md).
-        alpha = incidence - (math.atan(wl / ul) if ul > 0.0 else math.atan2(wl, ul))
+        # With no cross flow at the surface and the flow from ahead (w, p and q frozen at zero: the surge-sway-yaw
+        # cases) the angle is exactly 0 and the call is spared: the reproduction's batch 1.03x (docs/benchmarks.md).
+        flow_angle = (0.0 if wl == 0.0 else math.atan(wl / ul)) if ul > 0.0 else math.atan2(wl, ul)
+        alpha = incidence - flow_angle
         lift_x, lift_z, drag_x, drag_z = -wl, ul, ul, wl
     else:
         alpha = incidence
