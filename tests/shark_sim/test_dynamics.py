@@ -293,6 +293,47 @@ def test_vehicle_matches_the_batch_kernel(params: SharkParameters) -> None:
     np.testing.assert_array_equal(state, single)
 
 
+def test_timed_step_with_a_still_tail_is_the_held_step(prm: np.ndarray) -> None:
+    kin = np.radians([3, -8, 12, 0, 0, 0, 0, 0, 0])
+    x = np.array([1.0, -2.0, 3.0, 0.05, -0.1, 0.7, 0.8, 0.1, -0.05, 0.2, -0.1, 0.3])
+    held = dyn.rk4_step(x, prm, kin, np.radians([10.0, 12.0]), 0.01, FULL, 4e-3)
+    timed = dyn.rk4_step_timed(x, prm, np.stack([kin, kin, kin]), np.radians([10.0, 12.0]), 0.01, FULL, 4e-3)
+    np.testing.assert_array_equal(timed, held)
+
+
+def swimming_tail(t: float) -> np.ndarray:
+    """Joint angles, rates and accelerations (9,) of a 1.2 Hz travelling wave with a 6 deg offset, at ``t`` (s)."""
+    omega = 2.0 * math.pi * 1.2
+    amplitude = np.radians([8.0, 14.0, 20.0])
+    phase = omega * t + np.array([0.0, 0.9, 1.8])
+    return np.concatenate([math.radians(6.0) + amplitude * np.sin(phase), amplitude * omega * np.cos(phase),
+                           -amplitude * omega**2 * np.sin(phase)])
+
+
+def swim(prm: np.ndarray, dt: float, timed: bool, duration: float = 0.4) -> np.ndarray:
+    x = np.array([0.0, 0.0, DEEP, 0.0, 0.0, 0.0, 0.6, 0.0, 0.0, 0.0, 0.0, 0.0])
+    fins = np.radians([10.0, 10.0])
+    for k in range(round(duration / dt)):
+        t = k * dt
+        if timed:
+            kins = np.stack([swimming_tail(t), swimming_tail(t + dt / 2), swimming_tail(t + dt)])
+            x = dyn.rk4_step_timed(x, prm, kins, fins, 0.0, FULL, dt)
+        else:  # held over the step at its end's values, as the batch's kinematic tail is
+            x = dyn.rk4_step(x, prm, swimming_tail(t + dt), fins, 0.0, FULL, dt)
+    return x
+
+
+def test_kinematics_at_the_stage_times_make_rk4_fourth_order(prm: np.ndarray) -> None:
+    reference = swim(prm, 2.5e-4, timed=True)
+    def error(dt: float, timed: bool) -> float:
+        return float(np.max(np.abs(swim(prm, dt, timed) - reference)))
+    timed = [error(dt, True) for dt in (8e-3, 4e-3)]
+    held = [error(dt, False) for dt in (8e-3, 4e-3, 1e-3)]
+    assert timed[1] < timed[0] / 10.0, f'halving the step should cut the error about 16-fold: {timed}'
+    assert held[1] > held[0] / 3.0, f'held kinematics are first order: {held}'
+    assert timed[1] < held[2] / 10.0, 'steps of 4 ms on the stage times beat 1 ms held'
+
+
 def test_vehicle_rejects_a_bad_state(params: SharkParameters) -> None:
     with pytest.raises(ValueError, match=r'state must have shape \(12,\)'):
         Vehicle(params, state=np.zeros(6))

@@ -417,21 +417,40 @@ def tau_tail(prm: FloatArray, kin: FloatArray) -> FloatArray:
 @_kernel
 def tau_tail_into(prm: FloatArray, kin: FloatArray, out: FloatArray) -> None:
     """:func:`tau_tail` written into ``out`` (6,)."""
+    cos_links, sin_links = _link_cos_sin(kin)
+    _tau_tail_of_links(prm, kin, cos_links, sin_links, out)
+
+
+@_inline
+def _link_cos_sin(kin: FloatArray) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Cosines and sines of the links' absolute angles theta_c1..3, the running sums of the joint angles.
+
+    The reactive force and the flow geometry both need them: taken once where a step needs both.
+    """
+    theta1 = 0.0 + kin[0]
+    theta2 = theta1 + kin[1]
+    theta3 = theta2 + kin[2]
+    return ((math.cos(theta1), math.cos(theta2), math.cos(theta3)),
+            (math.sin(theta1), math.sin(theta2), math.sin(theta3)))
+
+
+@_inline
+def _tau_tail_of_links(prm: FloatArray, kin: FloatArray, cos_links: tuple[float, float, float],
+                       sin_links: tuple[float, float, float], out: FloatArray) -> None:
+    """:func:`tau_tail_into` given the links' :func:`_link_cos_sin`."""
     length = prm[P_L]
     ax = 0.0
     ay = 0.0
     px = prm[P_XJ1]
     py = 0.0
-    theta = 0.0
     theta_dot = 0.0
     theta_ddot = 0.0
     for i in range(6):  # a fixed count: the zeros become stores, not a memset call
         out[i] = 0.0
     for i in range(3):
-        theta += kin[i]
         theta_dot += kin[3 + i]
         theta_ddot += kin[6 + i]
-        ct, st = math.cos(theta), math.sin(theta)
+        ct, st = cos_links[i], sin_links[i]
         dx, dy = -ct, -st
         nx, ny = st, -ct
         # link's own acceleration of a point at distance s: s (theta_ddot n - theta_dot^2 d)
@@ -477,21 +496,27 @@ def tail_flow_geometry_into(prm: FloatArray, kin: FloatArray, geo: FloatArray, r
     centre of the caudal fin's area (P_XCF behind the end of link 3, on it) and the
     trailing edge (the end of link 3, where the reactive model's chain ends).
     """
+    cos_links, sin_links = _link_cos_sin(kin)
+    _flow_geometry_of_links(prm, kin, cos_links, sin_links, geo, row)
+
+
+@_inline
+def _flow_geometry_of_links(prm: FloatArray, kin: FloatArray, cos_links: tuple[float, float, float],
+                            sin_links: tuple[float, float, float], geo: FloatArray, row: int) -> None:
+    """:func:`tail_flow_geometry_into` given the links' :func:`_link_cos_sin`."""
     length = prm[P_L]
     px = prm[P_XJ1]
     py = 0.0
     vx = 0.0
     vy = 0.0
-    theta = 0.0
     theta_dot = 0.0
     nx = 0.0
     ny = -1.0
     dx = -1.0
     dy = 0.0
     for i in range(3):
-        theta += kin[i]
         theta_dot += kin[3 + i]
-        ct, st = math.cos(theta), math.sin(theta)
+        ct, st = cos_links[i], sin_links[i]
         dx, dy = -ct, -st
         nx, ny = st, -ct
         half = 0.5 * length
@@ -814,10 +839,46 @@ def rk4_step(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatArray,
     return out
 
 
-# rk4_step_into's scratch rows: k1..k4, the stage state, then tail force, force and term, then one row
-# per element of the tail's flow geometry.
-GEO_ROW = 7
-RK4_ROWS = GEO_ROW + N_FLOW_ELEMENTS
+@_jit
+def rk4_step_timed(x: FloatArray, prm: FloatArray, kins: FloatArray, fins: FloatArray,
+                   x_w: float, mask: FloatArray, dt: float) -> FloatArray:
+    """:func:`rk4_step` with the tail's kinematics at each stage's own time; returns the new state.
+
+    ``kins`` (3, 9) holds the joint kinematics at t, t + dt/2 and t + dt: the first
+    stage takes the first, the two middle stages the second, the last the third, so
+    a tail that moves as a known function of time (the gait law's kinematic tail)
+    drives RK4 to its full fourth order in dt, where kinematics held over the step
+    (:func:`rk4_step`) give first order. Fins and weight are held over the step.
+    """
+    m_inv = masked_inverse(mass_matrix(prm, x_w), mask)
+    work = np.empty((RK4_ROWS, N_STATE))
+    stage_inputs_into(prm, kins[0], work, 0)
+    out = np.empty(N_STATE)
+    rk4_step_timed_into(x, prm, kins[1], kins[2], fins, x_w, m_inv, dt, work, np.empty((3, 3)), np.empty((3, 3)),
+                        out)
+    return out
+
+
+# rk4_step_into's scratch rows: k1..k4 and the stage state; then the tail force at the step's three times
+# (t, t + dt/2, t + dt; a step with its inputs held uses the first), then force and term, then one block of
+# rows per time holding the elements of the tail's flow geometry.
+TAU_ROW = 5
+FORCE_ROW = TAU_ROW + 3
+GEO_ROW = FORCE_ROW + 1
+RK4_ROWS = GEO_ROW + 3 * N_FLOW_ELEMENTS
+
+
+@_inline
+def stage_inputs_into(prm: FloatArray, kin: FloatArray, work: FloatArray, slot: int) -> None:
+    """The tail's reactive force and flow geometry for the joint kinematics ``kin`` into ``work``'s ``slot``.
+
+    Slots 0, 1, 2 are the inputs at t, t + dt/2 and t + dt of a step (RK4_ROWS rows of scratch).
+    """
+    cos_links, sin_links = _link_cos_sin(kin)
+    _tau_tail_of_links(prm, kin, cos_links, sin_links, work[TAU_ROW + slot])
+    # The flow geometry depends on the joint kinematics only, like the reactive force.
+    if flow_terms_on(prm):
+        _flow_geometry_of_links(prm, kin, cos_links, sin_links, work, GEO_ROW + slot * N_FLOW_ELEMENTS)
 
 
 @_kernel
@@ -831,12 +892,48 @@ def rk4_step_into(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatAr
     ``work`` (RK4_ROWS, 12), ``rot`` and ``trans`` (3, 3) are scratch. Each stage
     is x + (c dt) k elementwise, the same rounding as rk4_step's array expressions.
     """
-    k1, k2, k3, k4, y = work[0], work[1], work[2], work[3], work[4]
-    tau_c, force, term = work[5, :6], work[6, :6], work[6, 6:]
-    # The flow geometry depends on the held joint kinematics only: once per step, like tau_c.
-    tau_tail_into(prm, kin, tau_c)
+    stage_inputs_into(prm, kin, work, 0)
+    _rk4_stages_into(x, prm, HELD_SLOTS, fins, x_w, m_inv, dt, work, rot, trans, out)
+
+
+@_kernel
+def rk4_step_timed_into(x: FloatArray, prm: FloatArray, kin_half: FloatArray, kin_end: FloatArray,
+                        fins: FloatArray, x_w: float, m_inv: FloatArray, dt: float, work: FloatArray,
+                        rot: FloatArray, trans: FloatArray, out: FloatArray) -> None:
+    """:func:`rk4_step_timed` written into ``out`` (12,), which may be ``x`` itself.
+
+    ``work``'s slot 0 holds the inputs at t (:func:`stage_inputs_into` of the kinematics
+    at t); ``kin_half`` and ``kin_end`` (9,) are the kinematics at t + dt/2 and t + dt.
+    The end's inputs are left in slot 0, the next step's start.
+    """
+    stage_inputs_into(prm, kin_half, work, 1)
+    stage_inputs_into(prm, kin_end, work, 2)
+    _rk4_stages_into(x, prm, TIMED_SLOTS, fins, x_w, m_inv, dt, work, rot, trans, out)
+    for i in range(6):
+        work[TAU_ROW, i] = work[TAU_ROW + 2, i]
     if flow_terms_on(prm):
-        tail_flow_geometry_into(prm, kin, work, GEO_ROW)
+        end = GEO_ROW + 2 * N_FLOW_ELEMENTS
+        for row in range(N_FLOW_ELEMENTS):
+            for col in range(N_FLOW_GEOMETRY):
+                work[GEO_ROW + row, col] = work[end + row, col]
+
+
+# The slot of work's tail inputs each RK4 stage takes: held over the step, or at the stage's own time (t,
+# t + dt/2, t + dt/2, t + dt). Arrays of one type, so that _rk4_stages_into compiles once for both: numba
+# compiles a function once per value of a literal argument (a flag, a tuple of ints), and inlined into each
+# stepper the stages doubled the batch's cold compile (19 s to 38 s).
+HELD_SLOTS = np.array([0, 0, 0, 0], dtype=np.int64)
+TIMED_SLOTS = np.array([0, 1, 1, 2], dtype=np.int64)
+
+
+@_kernel
+def _rk4_stages_into(x: FloatArray, prm: FloatArray, slots: NDArray[np.int64], fins: FloatArray,
+                     x_w: float, m_inv: FloatArray, dt: float, work: FloatArray, rot: FloatArray,
+                     trans: FloatArray, out: FloatArray) -> None:
+    """RK4's four stages from ``x`` and its update into ``out``, stage s on the tail inputs in ``work``'s slot
+    ``slots[s]`` (HELD_SLOTS or TIMED_SLOTS)."""
+    k1, k2, k3, k4, y = work[0], work[1], work[2], work[3], work[4]
+    force, term = work[FORCE_ROW, :6], work[FORCE_ROW, 6:]
     half = 0.5 * dt
     for i in range(N_STATE):
         y[i] = x[i]
@@ -851,8 +948,9 @@ def rk4_step_into(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatAr
     # of x_dot_into more than doubled the cold compile of the simulator's kernels (15 s to 34 s).
     for stage in range(4):
         k = work[stage]
-        _x_dot_at_attitude_into(y, prm, tau_c, work, GEO_ROW, fins, x_w, m_inv, cphi, sphi, cth, sth, cpsi, spsi,
-                                force, term, rot, trans, k)
+        slot = slots[stage]
+        _x_dot_at_attitude_into(y, prm, work[TAU_ROW + slot], work, GEO_ROW + slot * N_FLOW_ELEMENTS, fins, x_w,
+                                m_inv, cphi, sphi, cth, sth, cpsi, spsi, force, term, rot, trans, k)
         if stage < 3:
             c = dt if stage == 2 else half
             for i in range(N_STATE):
@@ -863,4 +961,3 @@ def rk4_step_into(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatAr
     sixth = dt / 6.0
     for i in range(N_STATE):
         out[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-
