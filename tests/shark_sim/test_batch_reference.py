@@ -20,7 +20,7 @@ from shark_description.parameters import SharkParameters
 from shark_sim import servo
 from shark_sim.batch import Actuation, Case, simulate
 from shark_sim.model import dynamics as dyn
-from shark_sim.model.vehicle import DofSet, Vehicle
+from shark_sim.model.vehicle import DofSet, Vehicle, pack
 
 DT = 1e-3
 SAMPLE = 0.02
@@ -41,6 +41,8 @@ def reference(params: SharkParameters, case: Case) -> np.ndarray:
     bank = servo.at_rest(5)
     per_sample = round(SAMPLE / DT)
     out = [vehicle.state]
+    if case.actuation is Actuation.KINEMATIC_STAGES:
+        return np.array(out + timed_reference(params, case, state, command, law, fins, per_sample))
     for k in range(round(DURATION / DT)):
         if case.actuation is Actuation.KINEMATIC:
             state, kin = gait.gait_update(state, command, law, DT)
@@ -57,6 +59,23 @@ def reference(params: SharkParameters, case: Case) -> np.ndarray:
         if (k + 1) % per_sample == 0:
             out.append(vehicle.state)
     return np.array(out)
+
+
+def timed_reference(params: SharkParameters, case: Case, state: np.ndarray, command: np.ndarray, law: np.ndarray,
+                    fins: np.ndarray, per_sample: int) -> list[np.ndarray]:
+    """The samples after the first of a case whose kinematic tail is taken at the RK4 stages' times."""
+    prm = pack(params, formulation=case.formulation)
+    x = np.array([0.0, 0.0, case.initial_depth, *np.zeros(9)])
+    start = np.zeros(dyn.N_KIN)  # from rest
+    out = []
+    for k in range(round(DURATION / DT)):
+        _, middle = gait.gait_update(state, command, law, DT / 2)
+        state, end = gait.gait_update(state, command, law, DT)
+        x = dyn.rk4_step_timed(x, prm, np.stack([start, middle, end]), fins, case.weight_position, case.dofs.mask, DT)
+        start = end
+        if (k + 1) % per_sample == 0:
+            out.append(x)
+    return out
 
 
 @pytest.mark.parametrize('actuation', list(Actuation))

@@ -6,7 +6,10 @@ vehicles runs in parallel threads and the loop over steps stays in compiled code
 
 A case's joints either follow the gait law exactly (the paper's kinematic tail, used
 for the reproduction) or go the way they go in the node graph: the gait law sampled
-once per servo frame into setpoints, which the simulator's servo model follows.
+once per servo frame into setpoints, which the simulator's servo model follows. The
+kinematic tail is either held over each step, as the simulator holds its inputs, or
+taken at each RK4 stage's own time, which keeps the integration fourth order in the
+step and so lets the reproduction take steps of several milliseconds.
 """
 
 from __future__ import annotations
@@ -36,7 +39,10 @@ Progress = Callable[[float], None]
 class Actuation(Enum):
     """How the commanded gait reaches the joints and fins."""
 
-    KINEMATIC = 'kinematic'  # joints and fins take the gait law's values at every step
+    KINEMATIC = 'kinematic'  # joints and fins take the gait law's values at every step, held over it
+    # The gait law's values at each RK4 stage's time (t, t + dt/2, t + dt), as a known function of time
+    # drives an ODE: fourth order in dt where held kinematics give first (dynamics.rk4_step_timed).
+    KINEMATIC_STAGES = 'kinematic_stages'
     SERVO = 'servo'  # setpoints once per servo frame, followed by the servo model, as in the graph
 
 
@@ -96,18 +102,19 @@ class Trajectories:
 
 
 @cached_njit(parallel=True, nogil=True, error_model='numpy')
-def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, prm: np.ndarray,
-             commands: np.ndarray, law: np.ndarray, fins: np.ndarray, x_w: np.ndarray, mask: np.ndarray,
-             servo_limits: np.ndarray, frame: np.ndarray, first_step: int, dt: float,
-             steps_per_sample: int, samples: np.ndarray, first_sample: int, end_sample: int) -> None:
+def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, kinematics: np.ndarray,
+             prm: np.ndarray, commands: np.ndarray, law: np.ndarray, fins: np.ndarray, x_w: np.ndarray,
+             mask: np.ndarray, servo_limits: np.ndarray, frame: np.ndarray, timed: np.ndarray, first_step: int,
+             dt: float, steps_per_sample: int, samples: np.ndarray, first_sample: int, end_sample: int) -> None:
     """Run gait plus dynamics for every vehicle, in place, recording a sample every ``steps_per_sample`` steps.
 
-    ``states`` (N, 12), ``gait_states`` (N, 5) and ``servos`` (N, 5, servo.N_COLUMNS) advance in
-    place; ``samples`` (N, S, 12) receives the states after each sample period in
-    columns ``first_sample`` to ``end_sample`` (exclusive). The
-    bank is each vehicle's servos (tail joints, then fins) and ``frame`` (N,) its
-    steps per setpoint frame, 0 for kinematic joints; frames fall on global steps
-    ``first_step + k`` that are multiples of ``frame``.
+    ``states`` (N, 12), ``gait_states`` (N, 5), ``servos`` (N, 5, servo.N_COLUMNS) and
+    ``kinematics`` (N, 9, the joints' at the last step's end) advance in place; ``samples``
+    (N, S, 12) receives the states after each sample period in columns ``first_sample`` to
+    ``end_sample`` (exclusive). The bank is each vehicle's servos (tail joints, then fins)
+    and ``frame`` (N,) its steps per setpoint frame, 0 for kinematic joints; frames fall on
+    global steps ``first_step + k`` that are multiples of ``frame``. Kinematic joints with
+    ``timed`` (N,) nonzero are taken at the RK4 stages' times (Actuation.KINEMATIC_STAGES).
 
     Threads split the cases (prange); each case's steps run in compiled code with
     scratch allocated once per case, so the step loop allocates nothing.
@@ -124,11 +131,29 @@ def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, pr
         work = np.empty((dyn.RK4_ROWS, dyn.N_STATE))
         rot = np.empty((3, 3))
         trans = np.empty((3, 3))
-        kin = np.empty(dyn.N_KIN)
+        kin = kinematics[i]
+        on_stages = timed[i] != 0
+        half_state = np.empty(gait.N_GAIT_STATE)
+        kin_half = np.empty(dyn.N_KIN)
+        if on_stages:  # the tail's inputs at the first step's start (dynamics.stage_inputs_into's slot 0)
+            dyn.tau_tail_into(prm_i, kin, work[dyn.TAU_ROW])
+            if dyn.flow_terms_on(prm_i):
+                dyn.tail_flow_geometry_into(prm_i, kin, work, dyn.GEO_ROW)
         surfaces = fins[i].copy()
         step = first_step
+        half = 0.5 * dt
         for sample in range(first_sample, end_sample):
             for _ in range(steps_per_sample):
+                if on_stages:
+                    # The law over half the step from the step's start, then over the whole step.
+                    for j in range(gait.N_GAIT_STATE):
+                        half_state[j] = g[j]
+                    gait.gait_update_into(half_state, command, law, half, kin_half)
+                    gait.gait_update_into(g, command, law, dt, kin)
+                    dyn.rk4_step_timed_into(x, prm_i, kin_half, kin, surfaces, x_w[i], m_inv, dt, work, rot, trans,
+                                            x)
+                    step += 1
+                    continue
                 if m == 0:
                     gait.gait_update_into(g, command, law, dt, kin)
                 else:
@@ -225,6 +250,7 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
     runs = [everything[k] for k in order]
     rows = [slot[k] for k in rows]
     frame = np.array([frame_steps if case.actuation is Actuation.SERVO else 0 for case in runs], dtype=np.int64)
+    timed = np.array([case.actuation is Actuation.KINEMATIC_STAGES for case in runs], dtype=np.uint8)
     servo_limits = np.vstack([servo.limits(params.joint_servo, 3), servo.limits(params.fin_servo, 2)])
     n = len(runs)
     prm = np.stack([pack(params, case.link_length, case.formulation) for case in runs])
@@ -238,14 +264,15 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
     states[:, 2] = [case.initial_depth for case in runs]
     gait_states = np.zeros((n, gait.N_GAIT_STATE))
     servos = np.tile(servo.at_rest(5), (n, 1, 1))
+    kinematics = np.zeros((n, dyn.N_KIN))  # from rest: the tail straight and still
     samples = np.empty((n, n_samples + 1, dyn.N_STATE))
     samples[:, 0] = states
     chunk = max(1, -(-n_samples // _PROGRESS_CHUNKS))
     with _threads(threads):
         for first in range(1, n_samples + 1, chunk):
             last = min(first + chunk, n_samples + 1)
-            _advance(states, gait_states, servos, prm, commands, law, fins, x_w, mask, servo_limits, frame,
-                     (first - 1) * steps_per_sample, dt, steps_per_sample, samples, first, last)
+            _advance(states, gait_states, servos, kinematics, prm, commands, law, fins, x_w, mask, servo_limits,
+                     frame, timed, (first - 1) * steps_per_sample, dt, steps_per_sample, samples, first, last)
             if progress is not None:
                 for k in range(first, last):
                     progress(k / n_samples)
@@ -302,6 +329,8 @@ def simulate_legs(params: SharkParameters, legs: Sequence[Leg], initial_depth: f
     servos = servo.at_rest(5)[np.newaxis].copy()
     mask = dofs.mask[np.newaxis]
     frame = np.array([frame_steps], dtype=np.int64)
+    kinematics = np.zeros((1, dyn.N_KIN))
+    held = np.zeros(1, dtype=np.uint8)
     samples = np.empty((1, n_samples + 1, dyn.N_STATE))
     samples[:, 0] = states
     config = stepper.StepperConfig.from_parameters(params.barycenter)
@@ -321,8 +350,9 @@ def simulate_legs(params: SharkParameters, legs: Sequence[Leg], initial_depth: f
                 x_w = np.array([device.position_m(config)])
                 # While the weight rests, the rest of the leg is one call; while it moves, one weight period.
                 span = 1 if device.moving() or pending is not None else end - sample
-                _advance(states, gait_states, servos, prm, commands, law, fins, x_w, mask, servo_limits, frame,
-                         sample * steps_per_sample, dt, steps_per_sample, samples, sample + 1, sample + 1 + span)
+                _advance(states, gait_states, servos, kinematics, prm, commands, law, fins, x_w, mask, servo_limits,
+                         frame, held, sample * steps_per_sample, dt, steps_per_sample, samples, sample + 1,
+                         sample + 1 + span)
                 for _ in range(span):
                     device = stepper.update(device, config, weight_period)
                 sample += span
