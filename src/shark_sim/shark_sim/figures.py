@@ -30,8 +30,17 @@ FIGURES = (
 )
 
 
-def _save(fig: Figure, path: Path) -> None:
-    fig.tight_layout()
+# Each figure's margins (fractions of the figure), set rather than found: tight_layout's search for them
+# was a third of the drawing time. These hold the widest tick labels the figures have had, with room over.
+_ONE_AXES = {'left': 0.13, 'right': 0.98, 'bottom': 0.15, 'top': 0.91}  # 7 x 4 in
+_WIDE_AXES = {'left': 0.08, 'right': 0.98, 'bottom': 0.15, 'top': 0.91}  # 8 x 4 in
+_PATH_3D = {'left': 0.03, 'right': 0.97, 'bottom': 0.05, 'top': 0.93}
+_THREE_ROWS = {'left': 0.12, 'right': 0.98, 'bottom': 0.085, 'top': 0.95, 'hspace': 0.14}
+_THREE_COLUMNS = {'left': 0.055, 'right': 0.99, 'bottom': 0.15, 'top': 0.91, 'wspace': 0.23}
+
+
+def _save(fig: Figure, path: Path, margins: dict[str, float] = _ONE_AXES) -> None:
+    fig.subplots_adjust(**margins)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -57,7 +66,8 @@ def write_all(out_dir: Path, traj: Trajectories, result: dict[str, Any]) -> list
             ax.plot(t, metrics.centered_period_average(t, u, case.frequency), color=line.get_color(),
                     label=f'{case.frequency:g} Hz')
     ax.set(xlabel='time (s)', ylabel='surge speed u (m/s)', title='Surge speed from rest, offset 0 (Fig. 8)')
-    ax.legend(title='frequency')
+    # Placed, not 'best': the search over 3000-point lines cost 0.1 s a figure.
+    ax.legend(title='frequency', loc='lower right')
     ax.grid(alpha=0.3)
     _save(fig, paths[0])
 
@@ -97,7 +107,7 @@ def write_all(out_dir: Path, traj: Trajectories, result: dict[str, Any]) -> list
     ax3 = fig.add_subplot(projection='3d')
     ax3.plot(x[:, 0], x[:, 1], -x[:, 2])
     ax3.set(xlabel='north (m)', ylabel='east (m)', zlabel='height (m, -depth)', title='Spiral descent path (Fig. 13)')
-    _save(fig, paths[5])
+    _save(fig, paths[5], _PATH_3D)
 
     fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
     axes[0].plot(t, x[:, 6], label='u')
@@ -109,10 +119,10 @@ def write_all(out_dir: Path, traj: Trajectories, result: dict[str, Any]) -> list
     axes[2].plot(t, x[:, 2], label='depth z')
     axes[2].set(ylabel='depth (m)', xlabel='time (s)')
     axes[0].set_title('Spiral descent states (Fig. 14)')
-    for ax in axes:
-        ax.legend(loc='best')
+    for ax, place in zip(axes, ('upper left', 'upper right', 'upper left'), strict=True):
+        ax.legend(loc=place)
         ax.grid(alpha=0.3)
-    _save(fig, paths[6])
+    _save(fig, paths[6], _THREE_ROWS)
 
     rows = result['six_dof']
     if not rows:  # a formulation run only with the paper's frozen degrees of freedom
@@ -126,7 +136,7 @@ def write_all(out_dir: Path, traj: Trajectories, result: dict[str, Any]) -> list
                max(r['max_abs_pitch_deg'] for r in rows) / 5) * 5)))
     ax.legend()
     ax.grid(alpha=0.3, axis='y')
-    _save(fig, paths[7])
+    _save(fig, paths[7], _WIDE_AXES)
     return paths
 
 
@@ -156,5 +166,5 @@ def write_comparison(path: Path, results: dict[str, dict[str, Any]]) -> Path:
     for ax in axes:
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
-    _save(fig, path)
+    _save(fig, path, _THREE_COLUMNS)
     return path
