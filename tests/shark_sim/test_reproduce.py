@@ -14,9 +14,18 @@ import numpy as np
 import pytest
 
 from shark_description.parameters import FormulationName, SharkParameters
+from shark_sim import metrics
+from shark_sim.batch import Case, simulate
 from shark_sim.calibrate import cruise_speeds
 from shark_sim.figures import COMPARISON_FIGURE, FIGURES
-from shark_sim.reproduce import ExperimentError, default_experiment_file, draw_in_two_processes, load_experiments
+from shark_sim.model.vehicle import DofSet
+from shark_sim.reproduce import (
+    ExperimentError,
+    build_cases,
+    default_experiment_file,
+    draw_in_two_processes,
+    load_experiments,
+)
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 
@@ -187,6 +196,23 @@ def test_calibration_reproduces_the_yaml_value(params: SharkParameters) -> None:
                            formulation=FormulationName.PAPER)
     assert speeds[1] == pytest.approx(1.05, rel=0.03)
     assert speeds[1] > max(speeds[0], speeds[2])
+
+
+def test_the_experiments_step_is_converged(params: SharkParameters) -> None:
+    # The reproduction's step (5 ms) against 1 ms, on what it measures: period means over the last periods.
+    exp = load_experiments(default_experiment_file(), params)
+    actuation = build_cases(exp)[0].actuation
+    def figures(dt: float) -> np.ndarray:
+        cases = [Case('cruise', 1.2, dofs=DofSet.HORIZONTAL, actuation=actuation),
+                 Case('turn, 6-DOF', 1.2, math.radians(12), actuation=actuation)]
+        traj = simulate(params, cases, 20.0, dt, exp.sample_period)
+        return np.array([metrics.period_mean(traj.t, traj.x[case, :, column], 1.2, exp.average_periods)
+                         for case, column in ((0, 6), (1, 11), (1, 3), (1, 4))])
+    assert exp.dt >= 4e-3, 'the step this test is for'
+    coarse, fine = figures(exp.dt), figures(1e-3)
+    # Surge speed and yaw rate to 1e-6; roll and pitch, means of a few thousandths of a radian, to 1e-3.
+    np.testing.assert_allclose(coarse[:2], fine[:2], rtol=1e-6)
+    np.testing.assert_allclose(coarse[2:], fine[2:], rtol=1e-3)
 
 
 def test_experiment_file_errors_name_the_key(params: SharkParameters, tmp_path: Path) -> None:

@@ -2,7 +2,12 @@
 # as one batch. Every case also runs again with all six DOFs free to check that the
 # attitude stays bounded. Angles in degrees and frequencies in Hz, as the names say.
 integration:
-  dt_s: 0.001            # the simulator node's 1 kHz step
+  # RK4 step, s. The tail is the paper's kinematic one, a known function of time, taken at each
+  # stage's own time (t, t + dt/2, t + dt), so the integration is fourth order in the step: at
+  # 5 ms every metric lies within 1.5e-4 of the same run at 1 ms, but for the small roll maxima
+  # of the symmetric 6-DOF cases (0.12 to 0.19 deg, within 2.4 %) and one time to 95 % a sample
+  # apart (docs/benchmarks.md, ninth session).
+  dt_s: 0.005
   sample_period_s: 0.02  # recording interval, 42 samples per period at 1.2 Hz
   duration_s: 60.0       # from rest; the slowest case (0.2 Hz) settles in about 35 s
   average_periods: 4     # metrics average the last 4 whole gait periods

@@ -36,7 +36,7 @@ from shark_description.parameters import (
 )
 from shark_description.share import share_directory
 from shark_sim import metrics
-from shark_sim.batch import Case, Trajectories, simulate
+from shark_sim.batch import Actuation, Case, Trajectories, simulate
 from shark_sim.model.vehicle import DofSet
 from shark_sim.progress import ProgressBar
 
@@ -142,7 +142,8 @@ def build_cases(exp: Experiments, formulation: FormulationName = FormulationName
     """Every case with the paper's restrictions, then (``six_dof``) each again in 6-DOF.
 
     ``trim`` (rad) adds the level cruise at the top frequency with the fins at that
-    angle, roll and pitch frozen (and in 6-DOF with the rest).
+    angle, roll and pitch frozen (and in 6-DOF with the rest). The tail is the paper's
+    kinematic one, taken at each RK4 stage's time (Actuation.KINEMATIC_STAGES).
     """
     horizontal = DofSet.HORIZONTAL
     vertical = DofSet.FROZEN_ROLL_PITCH
@@ -158,7 +159,7 @@ def build_cases(exp: Experiments, formulation: FormulationName = FormulationName
     if trim is not None:
         top = max(exp.surge_frequencies)
         cases.append(Case(_label(LEVEL, top, 0.0, trim), top, 0.0, trim, dofs=vertical))
-    cases = [replace(c, formulation=formulation) for c in cases]
+    cases = [replace(c, formulation=formulation, actuation=Actuation.KINEMATIC_STAGES) for c in cases]
     full = [replace(c, name=f'{SIX_DOF}/{c.name}', dofs=DofSet.FULL) for c in cases] if six_dof else []
     return cases + full
 
