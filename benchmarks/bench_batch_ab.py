@@ -15,7 +15,8 @@ run with the emulator's tail cross flow and speed-scaled derivatives switched on
 (docs/turning.md), to price those terms.
 
 ``--reproduction`` times shark-reproduce's own batch instead: its cases in both
-formulations (surge-sway-yaw, roll and pitch frozen, and 6-DOF) over 2 s of sim time.
+formulations (surge-sway-yaw, roll and pitch frozen, and 6-DOF) over 2 s of sim time at
+each checkout's own experiment step, in case-seconds (cases times sim seconds) per CPU s.
 """
 
 from __future__ import annotations
@@ -40,17 +41,17 @@ if REPRODUCTION:
     trim = reproduce.zero_lift_fin_angle(params)
     cases = [case for f in reproduce.FORMULATIONS
              for case in reproduce.build_cases(experiments, f, params.formulations.get(f).six_dof, trim)]
-    seconds = 2.0
+    seconds, dt, per = 2.0, experiments.dt, 1.0  # case-seconds
 else:
     cases = [Case(f'c{i}', 0.6 + 0.0005 * i, 0.01 * (i % 20)) for i in range(1000)]
-    seconds = 1.0
-simulate(params, cases[:2], 0.1)
+    seconds, dt, per = 1.0, 1e-3, 1e-3  # case-steps
+simulate(params, cases[:2], 0.1, dt)
 
 
 def measure():
     start = time.process_time()
-    simulate(params, cases, seconds)
-    return len(cases) * round(seconds * 1000) / (time.process_time() - start)
+    simulate(params, cases, seconds, dt)
+    return len(cases) * seconds / per / (time.process_time() - start)
 '''
 
 
@@ -70,7 +71,7 @@ def main() -> int:
     sides = [side('before', before, False, mix), side('after', after, False, mix)]
     if not mix:  # the reproduction runs each formulation as its parameter set has it
         sides.append(side('after, flow terms on', after, True, mix))
-    paired_rounds(sides, args.runs, 'case-steps per CPU s')
+    paired_rounds(sides, args.runs, 'case-seconds per CPU s' if mix else 'case-steps per CPU s')
     return 0
 
 
