@@ -60,7 +60,8 @@ class Case:
         link_length: Overrides the parameter set's tail link length, m.
         initial_depth: Depth of the CG at the start, m; deep enough by default that
             no experiment reaches the surface.
-        actuation: Kinematic joints (the paper's model) or the graph's servo path.
+        actuation: Kinematic joints (the paper's model; held over each step, or at the RK4 stages'
+            times) or the graph's servo path.
         formulation: Which of the parameter set's formulations the case runs.
 
     """
