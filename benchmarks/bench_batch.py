@@ -50,6 +50,7 @@ def _inputs(n: int) -> dict[str, np.ndarray]:
         'states': np.zeros((n, 12)),
         'gait_states': np.zeros((n, gait.N_GAIT_STATE)),
         'servos': np.zeros((n, 5, 5)),
+        'kinematics': np.zeros((n, 9)),
         'prm': np.tile(pack(params), (n, 1)),
         'commands': np.column_stack([rng.uniform(0.2, 1.2, n), rng.uniform(-0.2, 0.2, n), np.ones(n)]),
         'law': gait.law_vector(params.gait, params.joint_servo),
@@ -57,15 +58,22 @@ def _inputs(n: int) -> dict[str, np.ndarray]:
         'x_w': np.zeros(n),
         'mask': np.tile(DofSet.FULL.mask, (n, 1)),
         'servo_limits': np.zeros((5, 3)),
-        'frame': np.zeros(n, dtype=np.int64),  # kinematic joints: the paper's model, as the reproduction runs
+        'frame': np.zeros(n, dtype=np.int64),  # kinematic joints: the paper's model
+        'timed': np.zeros(n, dtype=np.uint8),  # held over each step (1 ms); nonzero: at the RK4 stages' times
     }
 
 
-def batch_rate(n: int, budget_s: float = 2.0) -> float:
-    """Case-steps/s of the compiled, threaded batch runner for ``n`` vehicles (best call within the budget)."""
+def batch_rate(n: int, budget_s: float = 2.0, timed: bool = False) -> float:
+    """Case-steps/s of the compiled, threaded batch runner for ``n`` vehicles (best call within the budget).
+
+    ``timed``: the kinematic tail at the RK4 stages' times (Actuation.KINEMATIC_STAGES), as the
+    reproduction runs it, instead of held over each step.
+    """
     a = _inputs(n)
+    a['timed'][:] = timed
     samples = np.empty((n, 2, 12))
-    args = (a['prm'], a['commands'], a['law'], a['fins'], a['x_w'], a['mask'], a['servo_limits'], a['frame'], 0, DT)
+    args = (a['kinematics'], a['prm'], a['commands'], a['law'], a['fins'], a['x_w'], a['mask'], a['servo_limits'],
+            a['frame'], a['timed'], 0, DT)
     _advance(a['states'], a['gait_states'], a['servos'], *args, 10, samples, 1, 2)  # compile or load, warm up
     steps = max(10, int(2e5 / n))
     best = 0.0
@@ -178,6 +186,7 @@ def main() -> int:
     for n in SIZES:
         rate, rate_all = median_of(args.repeat, lambda n=n: batch_rate(n))
         rows.append({'n': n, 'case_steps_per_s': rate, 'runs': rate_all})
+    timed, timed_all = median_of(args.repeat, lambda: batch_rate(1000, timed=True))
     single, single_all = median_of(args.repeat, single_step_rate)
     chunk, chunk_all = median_of(args.repeat, chunk_rate)
     one = float(rows[0]['case_steps_per_s'])  # type: ignore[arg-type]
@@ -189,12 +198,16 @@ def main() -> int:
         row['speedup_vs_naive'] = rate / naive
         row['speedup_vs_n1'] = rate / one
         print(f'{row["n"]:>6} {rate:>14.4g} {rate / naive:>10.0f} {rate / one:>8.2f}')
+    print(f'N = 1000, the tail at the RK4 stages\' times (the reproduction\'s): {timed:.4g} case-steps/s '
+          f'({timed / rows[2]["case_steps_per_s"]:.2f} x held; at the reproduction\'s 5 ms steps '
+          f'{timed * 5e-3:.4g} case-seconds/s against {float(rows[2]["case_steps_per_s"]) * 1e-3:.4g} held at 1 ms)')
     print(f'single-vehicle step, one call a step (Vehicle.step): {single:.4g} steps/s = '
           f'{single / 1000:.0f}x real time at 1 kHz')
     print(f'single vehicle, compiled chunk (Vehicle.advance): {chunk:.4g} steps/s = '
           f'{chunk / 1000:.0f}x real time at 1 kHz')
     figures: dict[str, object] = {'repeat': args.repeat, 'naive_case_steps_per_s': naive, 'naive_runs': naive_all,
-                                  'batch': rows, 'single_steps_per_s': single, 'single_runs': single_all,
+                                  'batch': rows, 'timed_n1000_case_steps_per_s': timed, 'timed_runs': timed_all,
+                                  'single_steps_per_s': single, 'single_runs': single_all,
                                   'single_real_time_factor_1khz': single / 1000, 'chunk_steps_per_s': chunk,
                                   'chunk_runs': chunk_all, 'chunk_real_time_factor_1khz': chunk / 1000}
     if not args.no_reproduce:
