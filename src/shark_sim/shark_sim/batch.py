@@ -136,10 +136,8 @@ def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, ki
         on_stages = timed[i] != 0
         half_state = np.empty(gait.N_GAIT_STATE)
         kin_half = np.empty(dyn.N_KIN)
-        if on_stages:  # the tail's inputs at the first step's start (dynamics.stage_inputs_into's slot 0)
-            dyn.tau_tail_into(prm_i, kin, work[dyn.TAU_ROW])
-            if dyn.flow_terms_on(prm_i):
-                dyn.tail_flow_geometry_into(prm_i, kin, work, dyn.GEO_ROW)
+        if on_stages:
+            dyn.timed_start_into(prm_i, kin, work)
         surfaces = fins[i].copy()
         step = first_step
         half = 0.5 * dt
