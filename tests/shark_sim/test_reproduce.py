@@ -20,6 +20,7 @@ from shark_sim.calibrate import cruise_speeds
 from shark_sim.figures import COMPARISON_FIGURE, FIGURES
 from shark_sim.model.vehicle import DofSet
 from shark_sim.reproduce import (
+    EXPERIMENT_TAIL,
     ExperimentError,
     build_cases,
     default_experiment_file,
@@ -201,10 +202,10 @@ def test_calibration_reproduces_the_yaml_value(params: SharkParameters) -> None:
 def test_the_experiments_step_is_converged(params: SharkParameters) -> None:
     # The reproduction's step (5 ms) against 1 ms, on what it measures: period means over the last periods.
     exp = load_experiments(default_experiment_file(), params)
-    actuation = build_cases(exp)[0].actuation
+    assert {case.actuation for case in build_cases(exp)} == {EXPERIMENT_TAIL}
     def figures(dt: float) -> np.ndarray:
-        cases = [Case('cruise', 1.2, dofs=DofSet.HORIZONTAL, actuation=actuation),
-                 Case('turn, 6-DOF', 1.2, math.radians(12), actuation=actuation)]
+        cases = [Case('cruise', 1.2, dofs=DofSet.HORIZONTAL, actuation=EXPERIMENT_TAIL),
+                 Case('turn, 6-DOF', 1.2, math.radians(12), actuation=EXPERIMENT_TAIL)]
         traj = simulate(params, cases, 20.0, dt, exp.sample_period)
         return np.array([metrics.period_mean(traj.t, traj.x[case, :, column], 1.2, exp.average_periods)
                          for case, column in ((0, 6), (1, 11), (1, 3), (1, 4))])

@@ -20,10 +20,10 @@ import numpy as np
 
 from shark_description.parameters import FormulationName, SharkParameters
 from shark_sim import metrics
-from shark_sim.batch import Actuation, Case, simulate
+from shark_sim.batch import Case, simulate
 from shark_sim.model.vehicle import DofSet
 from shark_sim.progress import ProgressBar
-from shark_sim.reproduce import PAPER_CRUISE_SPEED, add_input_arguments, load_inputs
+from shark_sim.reproduce import EXPERIMENT_TAIL, PAPER_CRUISE_SPEED, add_input_arguments, load_inputs
 
 
 def cruise_speeds(params: SharkParameters, link_lengths: Sequence[float] | np.ndarray, frequency: float,
@@ -32,7 +32,7 @@ def cruise_speeds(params: SharkParameters, link_lengths: Sequence[float] | np.nd
                   formulation: FormulationName = FormulationName.EMULATOR) -> np.ndarray:
     """Steady surge speed (m/s) at ``frequency`` (Hz), offset 0, for each link length (m)."""
     cases = [Case(f'L{length:.5f}', frequency, dofs=DofSet.HORIZONTAL, link_length=length,
-                  actuation=Actuation.KINEMATIC_STAGES, formulation=formulation) for length in link_lengths]
+                  actuation=EXPERIMENT_TAIL, formulation=formulation) for length in link_lengths]
     progress = ProgressBar(label) if label else None
     traj = simulate(params, cases, duration, dt, sample_period, progress)
     return np.array([metrics.period_mean(traj.t, traj.x[i, :, 6], frequency, periods)

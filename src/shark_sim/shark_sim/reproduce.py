@@ -47,6 +47,9 @@ PAPER_MIN_RADIUS_BL = 1.4  # body lengths at 0.2 Hz, 12 deg offset (paper Fig. 1
 SIX_DOF = 'six_dof'
 LEVEL = 'level_cruise'
 FORMULATIONS = (FormulationName.PAPER, FormulationName.EMULATOR)
+# How every run at the experiments' step drives the tail (the reproduction, the calibration, the turning
+# study): the paper's kinematic tail at the RK4 stages' times, which that step's convergence rests on.
+EXPERIMENT_TAIL = Actuation.KINEMATIC_STAGES
 
 
 class ExperimentError(ValueError):
@@ -142,8 +145,8 @@ def build_cases(exp: Experiments, formulation: FormulationName = FormulationName
     """Every case with the paper's restrictions, then (``six_dof``) each again in 6-DOF.
 
     ``trim`` (rad) adds the level cruise at the top frequency with the fins at that
-    angle, roll and pitch frozen (and in 6-DOF with the rest). The tail is the paper's
-    kinematic one, taken at each RK4 stage's time (Actuation.KINEMATIC_STAGES).
+    angle, roll and pitch frozen (and in 6-DOF with the rest). The tail is driven as
+    :data:`EXPERIMENT_TAIL`.
     """
     horizontal = DofSet.HORIZONTAL
     vertical = DofSet.FROZEN_ROLL_PITCH
@@ -159,7 +162,7 @@ def build_cases(exp: Experiments, formulation: FormulationName = FormulationName
     if trim is not None:
         top = max(exp.surge_frequencies)
         cases.append(Case(_label(LEVEL, top, 0.0, trim), top, 0.0, trim, dofs=vertical))
-    cases = [replace(c, formulation=formulation, actuation=Actuation.KINEMATIC_STAGES) for c in cases]
+    cases = [replace(c, formulation=formulation, actuation=EXPERIMENT_TAIL) for c in cases]
     full = [replace(c, name=f'{SIX_DOF}/{c.name}', dofs=DofSet.FULL) for c in cases] if six_dof else []
     return cases + full
 

@@ -27,10 +27,11 @@ import numpy as np
 
 from shark_description.parameters import SharkParameters
 from shark_sim import metrics
-from shark_sim.batch import Actuation, Case, simulate
+from shark_sim.batch import Case, simulate
 from shark_sim.calibrate import calibrate_link_length
 from shark_sim.model.vehicle import DofSet
 from shark_sim.reproduce import (
+    EXPERIMENT_TAIL,
     PAPER_CRUISE_SPEED,
     PAPER_MIN_RADIUS_BL,
     Experiments,
@@ -75,13 +76,13 @@ CANDIDATES = (
 def attitude_cases(exp: Experiments) -> list[Case]:
     """The 6-DOF cases that load the attitude most: every turn, the steepest dives, the slowest cruises."""
     top = max(exp.diving_frequencies)
-    stages = Actuation.KINEMATIC_STAGES  # as the reproduction runs them, at the experiments' step
-    cases = [Case(f'turning/f{f:g}_o{math.degrees(o):g}', f, o, actuation=stages) for f in exp.turning_frequencies
+    tail = EXPERIMENT_TAIL
+    cases = [Case(f'turning/f{f:g}_o{math.degrees(o):g}', f, o, actuation=tail) for f in exp.turning_frequencies
              for o in exp.turning_offsets]
-    cases += [Case(f'diving/f{top:g}_a{math.degrees(a):g}', top, 0.0, a, actuation=stages)
+    cases += [Case(f'diving/f{top:g}_a{math.degrees(a):g}', top, 0.0, a, actuation=tail)
               for a in exp.diving_fin_angles]
-    cases += [Case(f'speed/f{f:g}_o0', f, actuation=stages) for f in sorted(exp.speed_frequencies)[:2]]
-    cases.append(Case('spiral', exp.spiral_frequency, exp.spiral_offset, exp.spiral_fin_angle, actuation=stages))
+    cases += [Case(f'speed/f{f:g}_o0', f, actuation=tail) for f in sorted(exp.speed_frequencies)[:2]]
+    cases.append(Case('spiral', exp.spiral_frequency, exp.spiral_offset, exp.spiral_fin_angle, actuation=tail))
     return cases
 
 
@@ -97,7 +98,7 @@ def study(params: SharkParameters, exp: Experiments, candidates: Sequence[Candid
                                        exp.dt, exp.sample_period, exp.average_periods, quiet=True)
         variant = candidate.parameters(params, length)
         turns = [Case(f'turn/{f:g}/{math.degrees(o):g}', f, o, dofs=DofSet.HORIZONTAL,
-                      actuation=Actuation.KINEMATIC_STAGES) for f in exp.turning_frequencies
+                      actuation=EXPERIMENT_TAIL) for f in exp.turning_frequencies
                  for o in exp.turning_offsets]
         free = attitude_cases(exp)
         traj = simulate(variant, turns + free, exp.duration, exp.dt, exp.sample_period)
