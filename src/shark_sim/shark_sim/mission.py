@@ -124,10 +124,12 @@ class MissionNode(Node):
         self._starts: list[int] = []
         self._sent = 0  # phases whose commands went out (the end's disable included, as one more)
         self._waiting_logged = False
-        # The batch model's figures for the same schedule, computed beside the run (compiling the
-        # kernel can take a while on a cold cache); the summary waits for them, ticking, never blocking.
+        # The batch model's figures for the same schedule, computed beside the run; the summary waits for
+        # them, ticking, never blocking. Loading numba and the kernel takes about a second: started now,
+        # while the graph's other processes import and discover, not once the run competes for the cores.
         self._model: list[Figures] | None = None
         self._model_thread = threading.Thread(target=self._compute_model, name='mission-model', daemon=True)
+        self._model_thread.start()
         self.create_timer(0.1, self._tick)
 
     def _compute_model(self) -> None:
@@ -189,7 +191,7 @@ class MissionNode(Node):
             self._waiting_logged = False
             self._send(self._sent)
             self._sent += 1
-        if now >= self._starts[-1] and not self._model_thread.is_alive():  # a run that never started has none
+        if now >= self._starts[-1] and not self._model_thread.is_alive():  # the model is in (or failed)
             for line in summary(self._phases, self._model):
                 print(line, flush=True)
             request_stop()
@@ -204,8 +206,6 @@ class MissionNode(Node):
             return
         phase = self._phases[index]
         phase.started = True
-        if index == 0:  # the mission runs: its model too (a node alone, waiting for subscribers, stays light)
-            self._model_thread.start()
         self.get_logger().info(f'phase {phase.name} from {self._starts[index] / 1e9:g} s: {phase.frequency:g} Hz, '
                                f'offset {phase.offset_deg:g} deg, fins {phase.fin_deg:g} deg, '
                                f'weight {phase.weight:g} m')
