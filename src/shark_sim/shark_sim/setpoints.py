@@ -34,19 +34,19 @@ def servo_setpoint(names: Sequence[str], position: Sequence[float], velocity: Se
     count = len(expected)
     if len(position) != count or len(velocity) not in (0, count):
         return f'need {count} positions (and velocities)'
-    setpoint = np.zeros((2, count))
-    setpoint[0] = position
-    if len(velocity):
-        setpoint[1] = velocity
-    # Checked whole, as arrays: a setpoint arrives every servo frame, and the usual one passes.
-    if not np.isfinite(setpoint).all():
-        row, column = np.argwhere(~np.isfinite(setpoint))[0]
-        return f'{expected[column]} is {setpoint[row, column]}'
-    beyond = np.abs(setpoint[0]) > limit + 1e-9
-    if beyond.any():
-        column = int(np.argmax(beyond))  # the first beyond the range
-        return f'{expected[column]} position {setpoint[0, column]:.4f} rad beyond the servo range +-{limit:.4f} rad'
-    return setpoint
+    # Checked number by number as Python floats: a setpoint arrives every servo frame, and numpy's
+    # reductions over three numbers (isfinite, all, any) cost the robot's process more than the check.
+    # (A message's sequences arrive as numpy arrays or array.array: tolist gives Python floats at once.)
+    rows = [np.asarray(position, dtype=np.float64).tolist(),
+            np.asarray(velocity, dtype=np.float64).tolist() if len(velocity) else [0.0] * count]
+    for row in rows:
+        for column, value in enumerate(row):
+            if not math.isfinite(value):
+                return f'{expected[column]} is {value}'
+    for column, value in enumerate(rows[0]):
+        if abs(value) > limit + 1e-9:
+            return f'{expected[column]} position {value:.4f} rad beyond the servo range +-{limit:.4f} rad'
+    return np.array(rows)
 
 
 def weight_position(position: float, travel: float) -> str | None:
