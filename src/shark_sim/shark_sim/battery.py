@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from shark_description.parameters import Battery, Electrical, SharkParameters
 from shark_sim.jit import cached_njit
+from shark_sim.model.dynamics import N_KIN
 
 FloatArray = NDArray[np.float64]
 N_SERVOS = 5
@@ -176,7 +177,7 @@ class TailLoad:
         self._length = float(link_length)
         self.frame = frame
         # Angles (rad), mean rates (rad/s) and accelerations (rad/s^2) of the frame that ended last.
-        self.kinematics = np.zeros(9)
+        self.kinematics = np.zeros(N_KIN)
 
     def shaft_power(self, angles: FloatArray) -> float:
         """Shaft power (W) of the frame that ends with the joints at ``angles`` (3,), rad: sum |tau omega|."""
