@@ -50,7 +50,7 @@ def _inputs(n: int) -> dict[str, np.ndarray]:
         'states': np.zeros((n, 12)),
         'gait_states': np.zeros((n, gait.N_GAIT_STATE)),
         'servos': np.zeros((n, 5, 5)),
-        'kinematics': np.zeros((n, 9)),
+        'kinematics': np.zeros((n, dyn.N_KIN)),
         'prm': np.tile(pack(params), (n, 1)),
         'commands': np.column_stack([rng.uniform(0.2, 1.2, n), rng.uniform(-0.2, 0.2, n), np.ones(n)]),
         'law': gait.law_vector(params.gait, params.joint_servo),

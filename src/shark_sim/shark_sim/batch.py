@@ -137,7 +137,7 @@ def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, ki
         half_state = np.empty(gait.N_GAIT_STATE)
         kin_half = np.empty(dyn.N_KIN)
         if on_stages:
-            dyn.timed_start_into(prm_i, kin, work)
+            dyn.tail_inputs_into(prm_i, kin, work)
         surfaces = fins[i].copy()
         step = first_step
         half = 0.5 * dt
@@ -438,7 +438,6 @@ def _advance_driven(states: np.ndarray, servos: np.ndarray, prm: np.ndarray, lim
         kin = np.empty(dyn.N_KIN)
         surfaces = np.empty(2)
         rate = np.empty(dyn.N_STATE)
-        tau_c = np.empty(6)
         force = np.empty(6)
         term = np.empty(6)
         servo.vehicle_inputs_into(bank, kin, surfaces)
@@ -448,11 +447,9 @@ def _advance_driven(states: np.ndarray, servos: np.ndarray, prm: np.ndarray, lim
         for step in range(steps[i] + 1):
             if step % steps_per_sample == 0:
                 sample = step // steps_per_sample
-                dyn.tau_tail_into(prm_i, kin, tau_c)
-                if dyn.flow_terms_on(prm_i):
-                    dyn.tail_flow_geometry_into(prm_i, kin, work, dyn.GEO_ROW)
-                dyn.x_dot_into(x, prm_i, tau_c, work, dyn.GEO_ROW, surfaces, x_w, m_inv, force, term, rot, trans,
-                               rate)
+                dyn.tail_inputs_into(prm_i, kin, work)
+                dyn.x_dot_into(x, prm_i, work[dyn.TAU_ROW], work, dyn.GEO_ROW, surfaces, x_w, m_inv, force, term,
+                               rot, trans, rate)
                 f = dyn.specific_force(x, rate[6:], point[0], point[1], point[2], prm_i[dyn.P_G])
                 for j in range(dyn.N_STATE):
                     samples[i, sample, j] = x[j]

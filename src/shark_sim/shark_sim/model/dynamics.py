@@ -852,7 +852,7 @@ def rk4_step_timed(x: FloatArray, prm: FloatArray, kins: FloatArray, fins: Float
     """
     m_inv = masked_inverse(mass_matrix(prm, x_w), mask)
     work = np.empty((RK4_ROWS, N_STATE))
-    timed_start_into(prm, kins[0], work)
+    tail_inputs_into(prm, kins[0], work)
     out = np.empty(N_STATE)
     rk4_step_timed_into(x, prm, kins[1], kins[2], fins, x_w, m_inv, dt, work, np.empty((3, 3)), np.empty((3, 3)),
                         out)
@@ -882,11 +882,13 @@ def stage_inputs_into(prm: FloatArray, kin: FloatArray, work: FloatArray, slot: 
 
 
 @_kernel
-def timed_start_into(prm: FloatArray, kin: FloatArray, work: FloatArray) -> None:
-    """The tail's inputs at the first timed step's start, from its joint kinematics ``kin``, into ``work``'s slot 0.
+def tail_inputs_into(prm: FloatArray, kin: FloatArray, work: FloatArray) -> None:
+    """The tail's reactive force and flow geometry for the joint kinematics ``kin`` into ``work``'s slot 0.
 
-    Later steps find them there, left by the step before (:func:`rk4_step_timed_into`). A kernel of its own:
-    stage_inputs_into inlined into the batch's parallel loop fails numba's array analysis.
+    What a state derivative on held inputs reads (work[TAU_ROW], geometry from GEO_ROW), and
+    the first timed step's start; later timed steps find theirs there, left by the step before
+    (:func:`rk4_step_timed_into`). A kernel of its own: stage_inputs_into inlined into the
+    batch's parallel loops fails numba's array analysis.
     """
     stage_inputs_into(prm, kin, work, 0)
 
@@ -912,7 +914,7 @@ def rk4_step_timed_into(x: FloatArray, prm: FloatArray, kin_half: FloatArray, ki
                         rot: FloatArray, trans: FloatArray, out: FloatArray) -> None:
     """:func:`rk4_step_timed` written into ``out`` (12,), which may be ``x`` itself.
 
-    ``work``'s slot 0 holds the inputs at t (:func:`timed_start_into` before the first step);
+    ``work``'s slot 0 holds the inputs at t (:func:`tail_inputs_into` before the first step);
     ``kin_half`` and ``kin_end`` (9,) are the kinematics at t + dt/2 and t + dt.
     The end's inputs are left in slot 0, the next step's start.
     """
