@@ -49,6 +49,27 @@ def test_full_inverse_matches_numpy(prm: np.ndarray) -> None:
     np.testing.assert_allclose(dyn.masked_inverse(M, FULL) @ M, np.eye(6), atol=1e-12)
 
 
+@pytest.mark.parametrize('dofs', list(DofSet))
+def test_inverse_keeps_the_mass_pattern_and_its_product_the_full_one(prm: np.ndarray, rng: np.random.Generator,
+                                                                     dofs: DofSet) -> None:
+    pattern = np.zeros((6, 6), dtype=bool)
+    for row, columns in enumerate(dyn.MASS_PATTERN):
+        pattern[row, list(columns)] = True
+    for x_w in (-0.04, 0.0, 0.03):
+        M = dyn.mass_matrix(prm, x_w)
+        assert not M[~pattern].any()
+        m_inv = dyn.masked_inverse(M, dofs.mask)
+        assert not m_inv[~pattern].any()  # exact zeros, not small ones
+        for force in (rng.normal(0.0, 5.0, 6), np.zeros(6), -np.zeros(6)):
+            out = np.empty(6)
+            dyn.m_inv_product_into(m_inv, force, out, 0)
+            full = np.zeros(6)
+            for i in range(6):
+                for j in range(6):  # the dense product's order, from 0.0
+                    full[i] += m_inv[i, j] * force[j]
+            assert out.tobytes() == full.tobytes()
+
+
 @pytest.mark.parametrize('x_w', [0.0, 0.04])
 def test_coriolis_does_no_work(prm: np.ndarray, rng: np.random.Generator, x_w: float) -> None:
     for _ in range(200):

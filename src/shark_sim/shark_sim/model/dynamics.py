@@ -194,6 +194,32 @@ def masked_inverse_into(mat: FloatArray, mask: FloatArray, work: FloatArray, out
                 out[i, j] = work[i, n + j]
 
 
+# M's nonzeros (mass_matrix_into): surge and roll alone, sway with yaw and heave with pitch, each pair coupled
+# by m x_g (the CG on the body x axis, the added mass diagonal). masked_inverse eliminates only where a factor
+# is nonzero, so M^-1 has exactly M's zeros, whatever the mask: 10 entries of 36.
+MASS_PATTERN = ((0,), (1, 5), (2, 4), (3,), (2, 4), (1, 5))
+
+
+@_inline
+def m_inv_product_into(m_inv: FloatArray, force: FloatArray, out: FloatArray, at: int) -> None:
+    """M^-1 force (6,) into ``out[at:at + 6]``: m/s^2 and rad/s^2 from N and N m, on MASS_PATTERN's entries.
+
+    Each row sums its terms in column order from 0.0, as the full product does, so the result has the
+    full product's bits for a finite force: a term left out is zero times a finite force, which leaves
+    a sum from +0.0 as it is (such a sum is never -0.0). A force that is not finite spoils only the
+    rows it couples to, where the full product made all six NaN; the state is not finite either way.
+    Writing the 10 products out spares the step 26 multiplications and additions a stage (the bare
+    model 1.07x, docs/benchmarks.md).
+    """
+    f0, f1, f2, f3, f4, f5 = force[0], force[1], force[2], force[3], force[4], force[5]
+    out[at] = 0.0 + m_inv[0, 0] * f0
+    out[at + 1] = (0.0 + m_inv[1, 1] * f1) + m_inv[1, 5] * f5
+    out[at + 2] = (0.0 + m_inv[2, 2] * f2) + m_inv[2, 4] * f4
+    out[at + 3] = 0.0 + m_inv[3, 3] * f3
+    out[at + 4] = (0.0 + m_inv[4, 2] * f2) + m_inv[4, 4] * f4
+    out[at + 5] = (0.0 + m_inv[5, 1] * f1) + m_inv[5, 5] * f5
+
+
 @_jit
 def R_zyx(phi: float, theta: float, psi: float) -> FloatArray:
     """R_b^n(Theta) (3, 3): body to NED rotation, zyx convention (Fossen 2.18)."""
@@ -713,7 +739,7 @@ def x_dot(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, fi
     """[eta_dot, nu_dot] (12,) for one vehicle, given the step's reactive tail force, tail flow geometry and M^-1.
 
     nu_dot = M^-1 (tau_c + tau_lift + tau_tail_flow - C(nu) nu - D(nu) nu - g(eta)),
-    with M^-1 from masked_inverse so frozen DOFs get no acceleration.
+    with M^-1 from masked_inverse so frozen DOFs get no acceleration (its product taken on MASS_PATTERN).
     """
     out = np.empty(N_STATE)
     x_dot_into(x, prm, tau_c, geo, 0, fins, x_w, m_inv, np.empty(6), np.empty(6), np.empty((3, 3)),
@@ -765,11 +791,7 @@ def _x_dot_at_attitude_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, g
     for i in range(3):
         out[i] = rot[i, 0] * x[6] + rot[i, 1] * x[7] + rot[i, 2] * x[8]
         out[3 + i] = trans[i, 0] * x[9] + trans[i, 1] * x[10] + trans[i, 2] * x[11]
-    for i in range(6):
-        acc = 0.0
-        for j in range(6):
-            acc += m_inv[i, j] * force[j]
-        out[6 + i] = acc
+    m_inv_product_into(m_inv, force, out, 6)
 
 
 # Up to this step (rad) an angle's cosine and sine come from those of the angle it stepped from (cos_sin_on):
