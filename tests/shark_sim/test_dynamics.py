@@ -307,10 +307,10 @@ def test_vehicle_matches_the_batch_kernel(params: SharkParameters) -> None:
     vehicle = Vehicle(params)
     state = np.zeros(12)  # at the surface: the same as the vehicle's default state
     m_inv = dyn.masked_inverse(dyn.mass_matrix(prm, 0.01), FULL)  # once, as the batch does
-    work, rot, trans = np.empty((dyn.RK4_ROWS, dyn.N_STATE)), np.empty((3, 3)), np.empty((3, 3))
+    work = np.empty((dyn.RK4_ROWS, dyn.N_STATE))
     for _ in range(200):
         single = vehicle.step(kin, fins, 0.01, 1e-3)
-        dyn.rk4_step_into(state, prm, kin, fins, 0.01, m_inv, 1e-3, work, rot, trans, state)
+        dyn.rk4_step_into(state, prm, kin, fins, 0.01, m_inv, 1e-3, work, state)
     np.testing.assert_array_equal(state, single)
 
 

@@ -130,8 +130,6 @@ def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, ki
         # M^-1 depends on the weight and the DOF set only, both fixed for a case.
         m_inv = dyn.masked_inverse(dyn.mass_matrix(prm[i], x_w[i]), mask[i])
         work = np.empty((dyn.RK4_ROWS, dyn.N_STATE))
-        rot = np.empty((3, 3))
-        trans = np.empty((3, 3))
         kin = kinematics[i]
         on_stages = timed[i] != 0
         half_state = np.empty(gait.N_GAIT_STATE)
@@ -149,8 +147,7 @@ def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, ki
                         half_state[j] = g[j]
                     gait.gait_update_into(half_state, command, law, half, kin_half)
                     gait.gait_update_into(g, command, law, dt, kin)
-                    dyn.rk4_step_timed_into(x, prm_i, kin_half, kin, surfaces, x_w[i], m_inv, dt, work, rot, trans,
-                                            x)
+                    dyn.rk4_step_timed_into(x, prm_i, kin_half, kin, surfaces, x_w[i], m_inv, dt, work, x)
                     step += 1
                     continue
                 if m == 0:
@@ -169,7 +166,7 @@ def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, ki
                             bank[3 + j, servo.S_AGE] = 0.0
                     servo.servo_step_into(bank, servo_limits, dt)
                     servo.vehicle_inputs_into(bank, kin, surfaces)
-                dyn.rk4_step_into(x, prm_i, kin, surfaces, x_w[i], m_inv, dt, work, rot, trans, x)
+                dyn.rk4_step_into(x, prm_i, kin, surfaces, x_w[i], m_inv, dt, work, x)
                 step += 1
             samples[i, sample] = x
 
@@ -433,8 +430,6 @@ def _advance_driven(states: np.ndarray, servos: np.ndarray, prm: np.ndarray, lim
         x_w = weight0[i]
         m_inv = dyn.masked_inverse(dyn.mass_matrix(prm_i, x_w), mask[i])
         work = np.empty((dyn.RK4_ROWS, dyn.N_STATE))
-        rot = np.empty((3, 3))
-        trans = np.empty((3, 3))
         kin = np.empty(dyn.N_KIN)
         surfaces = np.empty(2)
         rate = np.empty(dyn.N_STATE)
@@ -448,8 +443,7 @@ def _advance_driven(states: np.ndarray, servos: np.ndarray, prm: np.ndarray, lim
             if step % steps_per_sample == 0:
                 sample = step // steps_per_sample
                 dyn.tail_inputs_into(prm_i, kin, work)
-                dyn.x_dot_into(x, prm_i, work[dyn.TAU_ROW], work, dyn.GEO_ROW, surfaces, x_w, m_inv, force, term,
-                               rot, trans, rate)
+                dyn.x_dot_into(x, prm_i, work[dyn.TAU_ROW], work, dyn.GEO_ROW, surfaces, x_w, m_inv, force, term, rate)
                 f = dyn.specific_force(x, rate[6:], point[0], point[1], point[2], prm_i[dyn.P_G])
                 for j in range(dyn.N_STATE):
                     samples[i, sample, j] = x[j]
@@ -478,7 +472,7 @@ def _advance_driven(states: np.ndarray, servos: np.ndarray, prm: np.ndarray, lim
                 m_inv = dyn.masked_inverse(dyn.mass_matrix(prm_i, x_w), mask[i])
             servo.servo_step_into(bank, lim, dt)
             servo.vehicle_inputs_into(bank, kin, surfaces)
-            dyn.rk4_step_into(x, prm_i, kin, surfaces, x_w, m_inv, dt, work, rot, trans, x)
+            dyn.rk4_step_into(x, prm_i, kin, surfaces, x_w, m_inv, dt, work, x)
 
 
 def _padded(tables: Sequence[NDArray[np.float64] | NDArray[np.int64]], width: int, dtype: type) -> np.ndarray:

@@ -231,23 +231,24 @@ def R_zyx(phi: float, theta: float, psi: float) -> FloatArray:
 @_kernel
 def R_zyx_into(phi: float, theta: float, psi: float, out: FloatArray) -> None:
     """:func:`R_zyx` written into ``out`` (3, 3)."""
-    _rotation_into(math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi),
-                   out)
+    entries = _rotation(math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi))
+    for k in range(9):
+        out[k // 3, k % 3] = entries[k]
+
+
+Matrix3 = tuple[float, float, float, float, float, float, float, float, float]
 
 
 @_inline
-def _rotation_into(cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float,
-                   out: FloatArray) -> None:
-    """R_zyx from the angles' cosines and sines, which x_dot shares with T and g (LLVM does not merge them)."""
-    out[0, 0] = cpsi * cth
-    out[0, 1] = -spsi * cphi + cpsi * sth * sphi
-    out[0, 2] = spsi * sphi + cpsi * cphi * sth
-    out[1, 0] = spsi * cth
-    out[1, 1] = cpsi * cphi + sphi * sth * spsi
-    out[1, 2] = -cpsi * sphi + sth * spsi * cphi
-    out[2, 0] = -sth
-    out[2, 1] = cth * sphi
-    out[2, 2] = cth * cphi
+def _rotation(cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float) -> Matrix3:
+    """R_zyx's entries, row by row, from the angles' cosines and sines, which x_dot shares with T and g.
+
+    Values, not an array: the derivative keeps them in registers (LLVM does not know that a scratch
+    matrix is not one of the step's other arrays, so stored ones went through memory each stage).
+    """
+    return (cpsi * cth, -spsi * cphi + cpsi * sth * sphi, spsi * sphi + cpsi * cphi * sth,
+            spsi * cth, cpsi * cphi + sphi * sth * spsi, -cpsi * sphi + sth * spsi * cphi,
+            -sth, cth * sphi, cth * cphi)
 
 
 @_jit
@@ -265,21 +266,17 @@ def T_zyx(phi: float, theta: float) -> FloatArray:
 def T_zyx_into(phi: float, theta: float, out: FloatArray) -> None:
     """:func:`T_zyx` written into ``out`` (3, 3)."""
     cth = math.cos(theta)
-    _euler_rates_into(math.cos(phi), math.sin(phi), cth, math.sin(theta) / cth, out)
+    entries = _euler_rates(math.cos(phi), math.sin(phi), cth, math.sin(theta) / cth)
+    for k in range(9):
+        out[k // 3, k % 3] = entries[k]
 
 
 @_inline
-def _euler_rates_into(cphi: float, sphi: float, cth: float, tth: float, out: FloatArray) -> None:
-    """T_zyx from the angles' cosines, sines and tan(theta); every entry written (no memset call per stage)."""
-    out[0, 0] = 1.0
-    out[0, 1] = sphi * tth
-    out[0, 2] = cphi * tth
-    out[1, 0] = 0.0
-    out[1, 1] = cphi
-    out[1, 2] = -sphi
-    out[2, 0] = 0.0
-    out[2, 1] = sphi / cth
-    out[2, 2] = cphi / cth
+def _euler_rates(cphi: float, sphi: float, cth: float, tth: float) -> Matrix3:
+    """T_zyx's entries, row by row, from the angles' cosines, sines and tan(theta) (values, as :func:`_rotation`)."""
+    return (1.0, sphi * tth, cphi * tth,
+            0.0, cphi, -sphi,
+            0.0, sphi / cth, cphi / cth)
 
 
 @_jit
@@ -742,16 +739,14 @@ def x_dot(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, fi
     with M^-1 from masked_inverse so frozen DOFs get no acceleration (its product taken on MASS_PATTERN).
     """
     out = np.empty(N_STATE)
-    x_dot_into(x, prm, tau_c, geo, 0, fins, x_w, m_inv, np.empty(6), np.empty(6), np.empty((3, 3)),
-               np.empty((3, 3)), out)
+    x_dot_into(x, prm, tau_c, geo, 0, fins, x_w, m_inv, np.empty(6), np.empty(6), out)
     return out
 
 
 @_inline
 def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, geo_row: int, fins: FloatArray,
-               x_w: float, m_inv: FloatArray, force: FloatArray, term: FloatArray, rot: FloatArray, trans: FloatArray,
-               out: FloatArray) -> None:
-    """:func:`x_dot` written into ``out`` (12,); ``force``, ``term`` (6,), ``rot``, ``trans`` (3, 3) are scratch.
+               x_w: float, m_inv: FloatArray, force: FloatArray, term: FloatArray, out: FloatArray) -> None:
+    """:func:`x_dot` written into ``out`` (12,); ``force`` and ``term`` (6,) are scratch.
 
     The tail's flow geometry is ``geo[geo_row:geo_row + N_FLOW_ELEMENTS]``, read only when the
     formulation has tail flow terms (flow_terms_on); a row offset rather than a slice, which
@@ -759,15 +754,14 @@ def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArra
     """
     phi, theta, psi = x[3], x[4], x[5]
     _x_dot_at_attitude_into(x, prm, tau_c, geo, geo_row, fins, x_w, m_inv, math.cos(phi), math.sin(phi),
-                            math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi), force, term, rot, trans,
-                            out)
+                            math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi), force, term, out)
 
 
 @_inline
 def _x_dot_at_attitude_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, geo_row: int,
                             fins: FloatArray, x_w: float, m_inv: FloatArray, cphi: float, sphi: float, cth: float,
                             sth: float, cpsi: float, spsi: float, force: FloatArray, term: FloatArray,
-                            rot: FloatArray, trans: FloatArray, out: FloatArray) -> None:
+                            out: FloatArray) -> None:
     """:func:`x_dot_into` given the cosines and sines of the state's roll, pitch and yaw, taken once for R, T and g.
 
     The force sums its terms in x_dot's order, ((tau_c + tau_lift) - C nu) - D nu - g.
@@ -786,11 +780,11 @@ def _x_dot_at_attitude_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, g
     _restoring_into(prm, x[2], cphi, sphi, cth, sth, x_w, term)
     for i in range(6):
         force[i] -= term[i]
-    _rotation_into(cphi, sphi, cth, sth, cpsi, spsi, rot)
-    _euler_rates_into(cphi, sphi, cth, sth / cth, trans)  # tan(theta) from the sine and cosine at hand
+    rot = _rotation(cphi, sphi, cth, sth, cpsi, spsi)
+    trans = _euler_rates(cphi, sphi, cth, sth / cth)  # tan(theta) from the sine and cosine at hand
     for i in range(3):
-        out[i] = rot[i, 0] * x[6] + rot[i, 1] * x[7] + rot[i, 2] * x[8]
-        out[3 + i] = trans[i, 0] * x[9] + trans[i, 1] * x[10] + trans[i, 2] * x[11]
+        out[i] = rot[3 * i] * x[6] + rot[3 * i + 1] * x[7] + rot[3 * i + 2] * x[8]
+        out[3 + i] = trans[3 * i] * x[9] + trans[3 * i + 1] * x[10] + trans[3 * i + 2] * x[11]
     m_inv_product_into(m_inv, force, out, 6)
 
 
@@ -856,8 +850,7 @@ def rk4_step(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatArray,
     """
     m_inv = masked_inverse(mass_matrix(prm, x_w), mask)
     out = np.empty(N_STATE)
-    rk4_step_into(x, prm, kin, fins, x_w, m_inv, dt, np.empty((RK4_ROWS, N_STATE)), np.empty((3, 3)),
-                  np.empty((3, 3)), out)
+    rk4_step_into(x, prm, kin, fins, x_w, m_inv, dt, np.empty((RK4_ROWS, N_STATE)), out)
     return out
 
 
@@ -876,8 +869,7 @@ def rk4_step_timed(x: FloatArray, prm: FloatArray, kins: FloatArray, fins: Float
     work = np.empty((RK4_ROWS, N_STATE))
     tail_inputs_into(prm, kins[0], work)
     out = np.empty(N_STATE)
-    rk4_step_timed_into(x, prm, kins[1], kins[2], fins, x_w, m_inv, dt, work, np.empty((3, 3)), np.empty((3, 3)),
-                        out)
+    rk4_step_timed_into(x, prm, kins[1], kins[2], fins, x_w, m_inv, dt, work, out)
     return out
 
 
@@ -917,23 +909,22 @@ def tail_inputs_into(prm: FloatArray, kin: FloatArray, work: FloatArray) -> None
 
 @_kernel
 def rk4_step_into(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatArray, x_w: float,
-                  m_inv: FloatArray, dt: float, work: FloatArray, rot: FloatArray, trans: FloatArray,
-                  out: FloatArray) -> None:
+                  m_inv: FloatArray, dt: float, work: FloatArray, out: FloatArray) -> None:
     """:func:`rk4_step` written into ``out`` (12,), which may be ``x`` itself.
 
     ``m_inv`` is masked_inverse(mass_matrix(prm, x_w), mask): it depends on the
     weight and the DOF set only, so a caller holding them fixed computes it once.
-    ``work`` (RK4_ROWS, 12), ``rot`` and ``trans`` (3, 3) are scratch. Each stage
+    ``work`` (RK4_ROWS, 12) is scratch. Each stage
     is x + (c dt) k elementwise, the same rounding as rk4_step's array expressions.
     """
     stage_inputs_into(prm, kin, work, 0)
-    _rk4_stages_into(x, prm, HELD_SLOTS, fins, x_w, m_inv, dt, work, rot, trans, out)
+    _rk4_stages_into(x, prm, HELD_SLOTS, fins, x_w, m_inv, dt, work, out)
 
 
 @_kernel
 def rk4_step_timed_into(x: FloatArray, prm: FloatArray, kin_half: FloatArray, kin_end: FloatArray,
                         fins: FloatArray, x_w: float, m_inv: FloatArray, dt: float, work: FloatArray,
-                        rot: FloatArray, trans: FloatArray, out: FloatArray) -> None:
+                        out: FloatArray) -> None:
     """:func:`rk4_step_timed` written into ``out`` (12,), which may be ``x`` itself.
 
     ``work``'s slot 0 holds the inputs at t (:func:`tail_inputs_into` before the first step);
@@ -942,7 +933,7 @@ def rk4_step_timed_into(x: FloatArray, prm: FloatArray, kin_half: FloatArray, ki
     """
     stage_inputs_into(prm, kin_half, work, 1)
     stage_inputs_into(prm, kin_end, work, 2)
-    _rk4_stages_into(x, prm, TIMED_SLOTS, fins, x_w, m_inv, dt, work, rot, trans, out)
+    _rk4_stages_into(x, prm, TIMED_SLOTS, fins, x_w, m_inv, dt, work, out)
     for i in range(6):
         work[TAU_ROW, i] = work[TAU_ROW + 2, i]
     if flow_terms_on(prm):
@@ -962,8 +953,7 @@ TIMED_SLOTS = np.array([0, 1, 1, 2], dtype=np.int64)
 
 @_kernel
 def _rk4_stages_into(x: FloatArray, prm: FloatArray, slots: NDArray[np.int64], fins: FloatArray,
-                     x_w: float, m_inv: FloatArray, dt: float, work: FloatArray, rot: FloatArray,
-                     trans: FloatArray, out: FloatArray) -> None:
+                     x_w: float, m_inv: FloatArray, dt: float, work: FloatArray, out: FloatArray) -> None:
     """RK4's four stages from ``x`` and its update into ``out``, stage s on the tail inputs in ``work``'s slot
     ``slots[s]`` (HELD_SLOTS or TIMED_SLOTS)."""
     k1, k2, k3, k4, y = work[0], work[1], work[2], work[3], work[4]
@@ -984,7 +974,7 @@ def _rk4_stages_into(x: FloatArray, prm: FloatArray, slots: NDArray[np.int64], f
         k = work[stage]
         slot = slots[stage]
         _x_dot_at_attitude_into(y, prm, work[TAU_ROW + slot], work, GEO_ROW + slot * N_FLOW_ELEMENTS, fins, x_w,
-                                m_inv, cphi, sphi, cth, sth, cpsi, spsi, force, term, rot, trans, k)
+                                m_inv, cphi, sphi, cth, sth, cpsi, spsi, force, term, k)
         if stage < 3:
             c = dt if stage == 2 else half
             for i in range(N_STATE):

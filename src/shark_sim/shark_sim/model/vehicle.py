@@ -69,13 +69,12 @@ def advance_steps(x: FloatArray, prm: FloatArray, mask: FloatArray, bank: FloatA
     # writes into these buffers, as the batch does: the same operations as servo_step and rk4_step.
     m_inv = dyn.masked_inverse(dyn.mass_matrix(prm, x_w), mask)
     work = np.empty((dyn.RK4_ROWS, dyn.N_STATE))
-    rot, trans = np.empty((3, 3)), np.empty((3, 3))
     kin = np.empty(dyn.N_KIN)
     fins = np.empty(servo.FINS.stop - servo.FINS.start)
     for k in range(steps):
         servo.servo_step_into(bank, lim, dt)
         servo.vehicle_inputs_into(bank, kin, fins)
-        dyn.rk4_step_into(x, prm, kin, fins, x_w, m_inv, dt, work, rot, trans, x)
+        dyn.rk4_step_into(x, prm, kin, fins, x_w, m_inv, dt, work, x)
         if diverging(x):
             return k + 1
     return steps
