@@ -62,7 +62,7 @@ def test_inverse_keeps_the_mass_pattern_and_its_product_the_full_one(prm: np.nda
         assert not m_inv[~pattern].any()  # exact zeros, not small ones
         for force in (rng.normal(0.0, 5.0, 6), np.zeros(6), -np.zeros(6)):
             out = np.empty(6)
-            dyn.m_inv_product_into(m_inv, force, out, 0)
+            dyn.m_inv_product_into(m_inv, tuple(force), out, 0)
             full = np.zeros(6)
             for i in range(6):
                 for j in range(6):  # the dense product's order, from 0.0

@@ -433,8 +433,6 @@ def _advance_driven(states: np.ndarray, servos: np.ndarray, prm: np.ndarray, lim
         kin = np.empty(dyn.N_KIN)
         surfaces = np.empty(2)
         rate = np.empty(dyn.N_STATE)
-        force = np.empty(6)
-        term = np.empty(6)
         servo.vehicle_inputs_into(bank, kin, surfaces)
         kt = 0
         kf = 0
@@ -443,7 +441,7 @@ def _advance_driven(states: np.ndarray, servos: np.ndarray, prm: np.ndarray, lim
             if step % steps_per_sample == 0:
                 sample = step // steps_per_sample
                 dyn.tail_inputs_into(prm_i, kin, work)
-                dyn.x_dot_into(x, prm_i, work[dyn.TAU_ROW], work, dyn.GEO_ROW, surfaces, x_w, m_inv, force, term, rate)
+                dyn.x_dot_into(x, prm_i, work[dyn.TAU_ROW], work, dyn.GEO_ROW, surfaces, x_w, m_inv, rate)
                 f = dyn.specific_force(x, rate[6:], point[0], point[1], point[2], prm_i[dyn.P_G])
                 for j in range(dyn.N_STATE):
                     samples[i, sample, j] = x[j]

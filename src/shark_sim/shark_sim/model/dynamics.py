@@ -194,6 +194,24 @@ def masked_inverse_into(mat: FloatArray, mask: FloatArray, work: FloatArray, out
                 out[i, j] = work[i, n + j]
 
 
+# A wrench or an acceleration as values: the state derivative keeps its terms in registers. LLVM cannot tell a
+# scratch array from the step's other arrays, so terms stored in one went through memory, and every parameter
+# read after such a store was read again (the bare model 1.07x for R and T alone, docs/benchmarks.md).
+Vector6 = tuple[float, float, float, float, float, float]
+
+
+@_inline
+def _store(values: Vector6, out: FloatArray, at: int) -> None:
+    """``values`` into ``out[at:at + 6]``."""
+    for i in range(6):
+        out[at + i] = values[i]
+
+
+@_inline
+def _minus(a: Vector6, b: Vector6) -> Vector6:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3], a[4] - b[4], a[5] - b[5])
+
+
 # M's nonzeros (mass_matrix_into): surge and roll alone, sway with yaw and heave with pitch, each pair coupled
 # by m x_g (the CG on the body x axis, the added mass diagonal). masked_inverse eliminates only where a factor
 # is nonzero, so M^-1 has exactly M's zeros, whatever the mask: 10 entries of 36.
@@ -201,7 +219,7 @@ MASS_PATTERN = ((0,), (1, 5), (2, 4), (3,), (2, 4), (1, 5))
 
 
 @_inline
-def m_inv_product_into(m_inv: FloatArray, force: FloatArray, out: FloatArray, at: int) -> None:
+def m_inv_product_into(m_inv: FloatArray, force: Vector6, out: FloatArray, at: int) -> None:
     """M^-1 force (6,) into ``out[at:at + 6]``: m/s^2 and rad/s^2 from N and N m, on MASS_PATTERN's entries.
 
     Each row sums its terms in column order from 0.0, as the full product does, so the result has the
@@ -211,7 +229,7 @@ def m_inv_product_into(m_inv: FloatArray, force: FloatArray, out: FloatArray, at
     Writing the 10 products out spares the step 26 multiplications and additions a stage (the bare
     model 1.07x, docs/benchmarks.md).
     """
-    f0, f1, f2, f3, f4, f5 = force[0], force[1], force[2], force[3], force[4], force[5]
+    f0, f1, f2, f3, f4, f5 = force
     out[at] = 0.0 + m_inv[0, 0] * f0
     out[at + 1] = (0.0 + m_inv[1, 1] * f1) + m_inv[1, 5] * f5
     out[at + 2] = (0.0 + m_inv[2, 2] * f2) + m_inv[2, 4] * f4
@@ -292,13 +310,13 @@ def C_nu(prm: FloatArray, nu: FloatArray, x_w: float) -> FloatArray:
     Both are skew in nu, so nu . C(nu) nu = 0.
     """
     out = np.empty(6)
-    C_nu_into(prm, nu, 0, x_w, out)
+    _store(C_nu_values(prm, nu, 0, x_w), out, 0)
     return out
 
 
 @_inline
-def C_nu_into(prm: FloatArray, vel: FloatArray, nu_at: int, x_w: float, out: FloatArray) -> None:
-    """:func:`C_nu` written into ``out`` (6,), nu being ``vel[nu_at:nu_at + 6]``.
+def C_nu_values(prm: FloatArray, vel: FloatArray, nu_at: int, x_w: float) -> Vector6:
+    """:func:`C_nu` as values, nu being ``vel[nu_at:nu_at + 6]``.
 
     The offset lets the batch pass its state vector (nu at 6) without slicing: a
     slice is a new array whose reference counting costs two atomic operations.
@@ -319,13 +337,13 @@ def C_nu_into(prm: FloatArray, vel: FloatArray, nu_at: int, x_w: float, out: Flo
     ix, iy, iz = prm[P_IX], prm[P_IY] + shift, prm[P_IZ] + shift
     au, av, aw = -prm[P_XUD] * u, -prm[P_YVD] * v, -prm[P_ZWD] * w
     bp, bq, br = -prm[P_KPD] * p, -prm[P_MQD] * q, -prm[P_NRD] * r
-    out[0] = m * (c1 + d1) + (q * aw - r * av)
-    out[1] = m * (c2 + d2) + (r * au - p * aw)
-    out[2] = m * (c3 + d3) + (p * av - q * au)
-    # nu2 x I_o nu2 + m r_g x (nu2 x nu1); r_g x c = (0, -xg c3, xg c2)
-    out[3] = (q * iz * r - r * iy * q) + (v * aw - w * av) + (q * br - r * bq)
-    out[4] = (r * ix * p - p * iz * r) - m * xg * c3 + (w * au - u * aw) + (r * bp - p * br)
-    out[5] = (p * iy * q - q * ix * p) + m * xg * c2 + (u * av - v * au) + (p * bq - q * bp)
+    # The moment: nu2 x I_o nu2 + m r_g x (nu2 x nu1); r_g x c = (0, -xg c3, xg c2)
+    return (m * (c1 + d1) + (q * aw - r * av),
+            m * (c2 + d2) + (r * au - p * aw),
+            m * (c3 + d3) + (p * av - q * au),
+            (q * iz * r - r * iy * q) + (v * aw - w * av) + (q * br - r * bq),
+            (r * ix * p - p * iz * r) - m * xg * c3 + (w * au - u * aw) + (r * bp - p * br),
+            (p * iy * q - q * ix * p) + m * xg * c2 + (u * av - v * au) + (p * bq - q * bp))
 
 
 @_jit
@@ -338,27 +356,33 @@ def D_nu(prm: FloatArray, nu: FloatArray) -> FloatArray:
     speed |nu1| / P_UREF; surge and roll keep theirs.
     """
     out = np.empty(6)
-    D_nu_into(prm, nu, 0, out)
+    _store(D_nu_values(prm, nu, 0), out, 0)
     return out
 
 
 @_inline
-def D_nu_into(prm: FloatArray, vel: FloatArray, nu_at: int, out: FloatArray) -> None:
-    """:func:`D_nu` written into ``out`` (6,), nu being ``vel[nu_at:nu_at + 6]``."""
-    for i in range(6):
-        lin = prm[P_XU + i]
-        quad = prm[P_XUU + i]
-        nu_i = vel[nu_at + i]
-        out[i] = -(lin + quad * abs(nu_i)) * nu_i
+def _damping(prm: FloatArray, nu_i: float, i: int) -> float:
+    """DOF ``i``'s entry of D(nu) nu at its velocity ``nu_i``, linear plus quadratic."""
+    return float(-(prm[P_XU + i] + prm[P_XUU + i] * abs(nu_i)) * nu_i)
+
+
+@_inline
+def D_nu_values(prm: FloatArray, vel: FloatArray, nu_at: int) -> Vector6:
+    """:func:`D_nu` as values, nu being ``vel[nu_at:nu_at + 6]``."""
+    u, v, w = vel[nu_at], vel[nu_at + 1], vel[nu_at + 2]
+    p, q, r = vel[nu_at + 3], vel[nu_at + 4], vel[nu_at + 5]
+    d_u, d_v, d_w = _damping(prm, u, 0), _damping(prm, v, 1), _damping(prm, w, 2)
+    d_p, d_q, d_r = _damping(prm, p, 3), _damping(prm, q, 4), _damping(prm, r, 5)
     if prm[P_UREF] > 0.0:
         # Cross-flow derivatives grow with the speed the body meets the flow at: Fossen writes
         # Y_v = 0.5 rho L^2 U Y_v' and N_r = 0.5 rho L^4 U N_r' (the prime system). The table's
         # figures hold at P_UREF; add (U / P_UREF - 1) times them to sway, heave, pitch and yaw.
-        u, v, w = vel[nu_at], vel[nu_at + 1], vel[nu_at + 2]
         extra = math.sqrt(u * u + v * v + w * w) / prm[P_UREF] - 1.0
-        for i in range(1, 6):
-            if i != 3:
-                out[i] -= extra * prm[P_XU + i] * vel[nu_at + i]
+        d_v -= extra * prm[P_YV] * v
+        d_w -= extra * prm[P_ZW] * w
+        d_q -= extra * prm[P_MQ] * q
+        d_r -= extra * prm[P_NR] * r
+    return (d_u, d_v, d_w, d_p, d_q, d_r)
 
 
 @_inline
@@ -392,24 +416,19 @@ def g_eta(prm: FloatArray, eta: FloatArray, x_w: float) -> FloatArray:
 def g_eta_into(prm: FloatArray, eta: FloatArray, x_w: float, out: FloatArray) -> None:
     """:func:`g_eta` written into ``out`` (6,); ``eta`` may be a whole state (eta comes first)."""
     phi, theta = eta[3], eta[4]
-    _restoring_into(prm, eta[2], math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), x_w, out)
+    _store(_restoring(prm, eta[2], math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), x_w), out, 0)
 
 
 @_inline
-def _restoring_into(prm: FloatArray, z: float, cphi: float, sphi: float, cth: float, sth: float,
-                    x_w: float, out: FloatArray) -> None:
-    """g(eta) from the depth and the roll and pitch cosines and sines."""
+def _restoring(prm: FloatArray, z: float, cphi: float, sphi: float, cth: float, sth: float, x_w: float) -> Vector6:
+    """g(eta) as values, from the depth and the roll and pitch cosines and sines."""
     weight = prm[P_M] * prm[P_G]
     buoyancy = weight * submerged_fraction(prm, z)
     xg = cg_offset(prm, x_w)
     zb = -prm[P_BG]
     net = weight - buoyancy
-    out[0] = net * sth
-    out[1] = -net * cth * sphi
-    out[2] = -net * cth * cphi
-    out[3] = -zb * buoyancy * cth * sphi
-    out[4] = -zb * buoyancy * sth + xg * weight * cth * cphi
-    out[5] = -xg * weight * cth * sphi
+    return (net * sth, -net * cth * sphi, -net * cth * cphi, -zb * buoyancy * cth * sphi,
+            -zb * buoyancy * sth + xg * weight * cth * cphi, -xg * weight * cth * sphi)
 
 
 @_kernel
@@ -616,13 +635,18 @@ def tau_tail_flow(prm: FloatArray, kin: FloatArray, nu: FloatArray) -> FloatArra
     out = np.zeros(6)
     geo = np.empty((N_FLOW_ELEMENTS, N_FLOW_GEOMETRY))
     tail_flow_geometry_into(prm, kin, geo)
-    tail_flow_into(prm, geo, 0, nu, 0, out)
+    force_x, force_y, moment_z = tail_flow_values(prm, geo, 0, nu, 0)
+    out[0] += force_x
+    out[1] += force_y
+    out[5] += moment_z
     return out
 
 
 @_inline
-def tail_flow_into(prm: FloatArray, geo: FloatArray, row: int, vel: FloatArray, nu_at: int, out: FloatArray) -> None:
-    """Add :func:`tau_tail_flow` for the flow geometry in ``geo`` from ``row`` to ``out`` (6,), nu at ``nu_at``."""
+def tail_flow_values(prm: FloatArray, geo: FloatArray, row: int, vel: FloatArray,
+                     nu_at: int) -> tuple[float, float, float]:
+    """:func:`tau_tail_flow`'s X, Y (N) and N (N m), its only nonzero entries, for the flow geometry in ``geo``
+    from ``row``, nu at ``nu_at``."""
     u, v, r = vel[nu_at], vel[nu_at + 1], vel[nu_at + 5]
     fx_sum = 0.0
     fy_sum = 0.0
@@ -645,16 +669,14 @@ def tail_flow_into(prm: FloatArray, geo: FloatArray, row: int, vel: FloatArray, 
         fx_sum += fx - gx
         fy_sum += fy - gy
         n_sum += (e[0] * fy - e[1] * fx) - x0 * gy
-    out[0] += fx_sum
-    out[1] += fy_sum
-    out[5] += n_sum
+    return fx_sum, fy_sum, n_sum
 
 
 @_inline
-def _add_lifting_surface(out: FloatArray, vel: FloatArray, nu_at: int, rx: float, ry: float, rz: float,
-                         area_q: float, incidence: float, local_flow: bool, cl1: float, cl0: float,
-                         cd2: float, cd1: float, cd0: float, alpha_max: float) -> None:
-    """Accumulate the force and moment of one horizontal lifting surface into ``out``.
+def _lifting_surface(vel: FloatArray, nu_at: int, rx: float, ry: float, rz: float, area_q: float,
+                     incidence: float, local_flow: bool, cl1: float, cl0: float, cd2: float, cd1: float, cd0: float,
+                     alpha_max: float) -> tuple[float, float]:
+    """The force (X, Z), N, of one horizontal lifting surface; :func:`_with_surface` adds it and its moment.
 
     The surface at r = (rx, ry, rz) sees the local velocity nu1 + nu2 x r. With
     ``local_flow`` its effective angle is the incidence minus the local flow angle
@@ -670,7 +692,7 @@ def _add_lifting_surface(out: FloatArray, vel: FloatArray, nu_at: int, rx: float
     wl = vel[nu_at + 2] + vel[nu_at + 3] * ry - vel[nu_at + 4] * rx
     speed2 = ul * ul + wl * wl
     if speed2 < _TINY_SPEED2:
-        return
+        return 0.0, 0.0
     speed = math.sqrt(speed2)
     if local_flow:
         # The flow angle atan2(w, u): for flow from ahead (u > 0) as atan(w / u), the same angle within an ulp
@@ -687,13 +709,17 @@ def _add_lifting_surface(out: FloatArray, vel: FloatArray, nu_at: int, rx: float
     c_lift = cl1 * alpha + cl0
     c_drag = (cd2 * alpha + cd1) * alpha + cd0
     scale = area_q * speed
-    fx = scale * (c_lift * lift_x - c_drag * drag_x)
-    fz = scale * (c_lift * lift_z - c_drag * drag_z)
-    out[0] += fx
-    out[2] += fz
-    out[3] += ry * fz
-    out[4] += rz * fx - rx * fz
-    out[5] += -ry * fx
+    return scale * (c_lift * lift_x - c_drag * drag_x), scale * (c_lift * lift_z - c_drag * drag_z)
+
+
+@_inline
+def _with_surface(tau: Vector6, force: tuple[float, float], rx: float, ry: float, rz: float) -> Vector6:
+    """``tau`` plus a surface's force (X, Z) at r = (rx, ry, rz) and its moment r x F.
+
+    A surface in too slow a flow gives (0, 0), whose terms leave a sum from +0.0 as it is.
+    """
+    fx, fz = force
+    return (tau[0] + fx, tau[1], tau[2] + fz, tau[3] + ry * fz, tau[4] + (rz * fx - rx * fz), tau[5] + -ry * fx)
 
 
 @_jit
@@ -710,24 +736,27 @@ def tau_lift(prm: FloatArray, nu: FloatArray, fins: FloatArray) -> FloatArray:
     drag of its own, at (x_h, 0, 0).
     """
     out = np.empty(6)
-    tau_lift_into(prm, nu, 0, fins, out)
+    _store(tau_lift_values(prm, nu, 0, fins), out, 0)
     return out
 
 
 @_inline
-def tau_lift_into(prm: FloatArray, vel: FloatArray, nu_at: int, fins: FloatArray, out: FloatArray) -> None:
-    """:func:`tau_lift` written into ``out`` (6,), nu being ``vel[nu_at:nu_at + 6]``."""
-    for i in range(6):  # a fixed count: the zeros become stores, not a memset call per stage
-        out[i] = 0.0
+def tau_lift_values(prm: FloatArray, vel: FloatArray, nu_at: int, fins: FloatArray) -> Vector6:
+    """:func:`tau_lift` as values, nu being ``vel[nu_at:nu_at + 6]``."""
+    tau = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     q_fin = 0.5 * prm[P_RHO] * prm[P_SP]
+    x_p, z_p = prm[P_XP], prm[P_ZP]
     for side in range(2):
-        ry = -prm[P_YP] if side == 0 else prm[P_YP]
-        _add_lifting_surface(out, vel, nu_at, prm[P_XP], ry, prm[P_ZP], q_fin, fins[side], prm[P_FIN_FLOW] != 0.0,
-                             prm[P_CL1], prm[P_CL0], prm[P_CD2], prm[P_CD1], prm[P_CD0], prm[P_AMAX])
+        y_p = -prm[P_YP] if side == 0 else prm[P_YP]
+        force = _lifting_surface(vel, nu_at, x_p, y_p, z_p, q_fin, fins[side], prm[P_FIN_FLOW] != 0.0, prm[P_CL1],
+                                 prm[P_CL0], prm[P_CD2], prm[P_CD1], prm[P_CD0], prm[P_AMAX])
+        tau = _with_surface(tau, force, x_p, y_p, z_p)
     if prm[P_SH] != 0.0:
         q_stab = 0.5 * prm[P_RHO] * prm[P_SH]
-        _add_lifting_surface(out, vel, nu_at, prm[P_XH], 0.0, 0.0, q_stab, 0.0, True,
-                             1.0, 0.0, 0.0, 0.0, 0.0, prm[P_AMAXH])
+        force = _lifting_surface(vel, nu_at, prm[P_XH], 0.0, 0.0, q_stab, 0.0, True, 1.0, 0.0, 0.0, 0.0, 0.0,
+                                 prm[P_AMAXH])
+        tau = _with_surface(tau, force, prm[P_XH], 0.0, 0.0)
+    return tau
 
 
 @_jit
@@ -739,14 +768,14 @@ def x_dot(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, fi
     with M^-1 from masked_inverse so frozen DOFs get no acceleration (its product taken on MASS_PATTERN).
     """
     out = np.empty(N_STATE)
-    x_dot_into(x, prm, tau_c, geo, 0, fins, x_w, m_inv, np.empty(6), np.empty(6), out)
+    x_dot_into(x, prm, tau_c, geo, 0, fins, x_w, m_inv, out)
     return out
 
 
 @_inline
 def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, geo_row: int, fins: FloatArray,
-               x_w: float, m_inv: FloatArray, force: FloatArray, term: FloatArray, out: FloatArray) -> None:
-    """:func:`x_dot` written into ``out`` (12,); ``force`` and ``term`` (6,) are scratch.
+               x_w: float, m_inv: FloatArray, out: FloatArray) -> None:
+    """:func:`x_dot` written into ``out`` (12,).
 
     The tail's flow geometry is ``geo[geo_row:geo_row + N_FLOW_ELEMENTS]``, read only when the
     formulation has tail flow terms (flow_terms_on); a row offset rather than a slice, which
@@ -754,32 +783,26 @@ def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArra
     """
     phi, theta, psi = x[3], x[4], x[5]
     _x_dot_at_attitude_into(x, prm, tau_c, geo, geo_row, fins, x_w, m_inv, math.cos(phi), math.sin(phi),
-                            math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi), force, term, out)
+                            math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi), out)
 
 
 @_inline
 def _x_dot_at_attitude_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, geo_row: int,
                             fins: FloatArray, x_w: float, m_inv: FloatArray, cphi: float, sphi: float, cth: float,
-                            sth: float, cpsi: float, spsi: float, force: FloatArray, term: FloatArray,
-                            out: FloatArray) -> None:
+                            sth: float, cpsi: float, spsi: float, out: FloatArray) -> None:
     """:func:`x_dot_into` given the cosines and sines of the state's roll, pitch and yaw, taken once for R, T and g.
 
-    The force sums its terms in x_dot's order, ((tau_c + tau_lift) - C nu) - D nu - g.
+    The force sums its terms in x_dot's order, ((tau_c + tau_lift) - C nu) - D nu - g, as values (Vector6).
     """
-    tau_lift_into(prm, x, 6, fins, force)
-    for i in range(6):
-        force[i] = tau_c[i] + force[i]
+    lift = tau_lift_values(prm, x, 6, fins)
+    force = (tau_c[0] + lift[0], tau_c[1] + lift[1], tau_c[2] + lift[2], tau_c[3] + lift[3], tau_c[4] + lift[4],
+             tau_c[5] + lift[5])
     if flow_terms_on(prm):
-        tail_flow_into(prm, geo, geo_row, x, 6, force)
-    C_nu_into(prm, x, 6, x_w, term)
-    for i in range(6):
-        force[i] -= term[i]
-    D_nu_into(prm, x, 6, term)
-    for i in range(6):
-        force[i] -= term[i]
-    _restoring_into(prm, x[2], cphi, sphi, cth, sth, x_w, term)
-    for i in range(6):
-        force[i] -= term[i]
+        flow_x, flow_y, flow_n = tail_flow_values(prm, geo, geo_row, x, 6)
+        force = (force[0] + flow_x, force[1] + flow_y, force[2], force[3], force[4], force[5] + flow_n)
+    force = _minus(force, C_nu_values(prm, x, 6, x_w))
+    force = _minus(force, D_nu_values(prm, x, 6))
+    force = _minus(force, _restoring(prm, x[2], cphi, sphi, cth, sth, x_w))
     rot = _rotation(cphi, sphi, cth, sth, cpsi, spsi)
     trans = _euler_rates(cphi, sphi, cth, sth / cth)  # tan(theta) from the sine and cosine at hand
     for i in range(3):
@@ -874,11 +897,10 @@ def rk4_step_timed(x: FloatArray, prm: FloatArray, kins: FloatArray, fins: Float
 
 
 # rk4_step_into's scratch rows: k1..k4 and the stage state; then the tail force at the step's three times
-# (t, t + dt/2, t + dt; a step with its inputs held uses the first), then force and term, then one block of
-# rows per time holding the elements of the tail's flow geometry.
+# (t, t + dt/2, t + dt; a step with its inputs held uses the first), then one block of rows per time holding
+# the elements of the tail's flow geometry.
 TAU_ROW = 5
-FORCE_ROW = TAU_ROW + 3
-GEO_ROW = FORCE_ROW + 1
+GEO_ROW = TAU_ROW + 3
 RK4_ROWS = GEO_ROW + 3 * N_FLOW_ELEMENTS
 
 
@@ -957,7 +979,6 @@ def _rk4_stages_into(x: FloatArray, prm: FloatArray, slots: NDArray[np.int64], f
     """RK4's four stages from ``x`` and its update into ``out``, stage s on the tail inputs in ``work``'s slot
     ``slots[s]`` (HELD_SLOTS or TIMED_SLOTS)."""
     k1, k2, k3, k4, y = work[0], work[1], work[2], work[3], work[4]
-    force, term = work[FORCE_ROW, :6], work[FORCE_ROW, 6:]
     half = 0.5 * dt
     for i in range(N_STATE):
         y[i] = x[i]
@@ -974,7 +995,7 @@ def _rk4_stages_into(x: FloatArray, prm: FloatArray, slots: NDArray[np.int64], f
         k = work[stage]
         slot = slots[stage]
         _x_dot_at_attitude_into(y, prm, work[TAU_ROW + slot], work, GEO_ROW + slot * N_FLOW_ELEMENTS, fins, x_w,
-                                m_inv, cphi, sphi, cth, sth, cpsi, spsi, force, term, k)
+                                m_inv, cphi, sphi, cth, sth, cpsi, spsi, k)
         if stage < 3:
             c = dt if stage == 2 else half
             for i in range(N_STATE):
