@@ -175,7 +175,8 @@ class Simulation:
         # The joints' positions and rates in joint_states' order, the servos' then the weight's (rate 0).
         self._joint_positions = np.zeros(servo.N_BANK + 1)
         self._joint_rates = np.zeros(servo.N_BANK + 1)
-        self._schedule: OutputSchedule[_Output, tuple[Topic, bytes]] = OutputSchedule(self._dt)
+        # Held items are one sample's messages together: one release time to work out and queue, not one each.
+        self._schedule: OutputSchedule[_Output, tuple[tuple[Topic, bytes], ...]] = OutputSchedule(self._dt)
         for output, rate in ((_Output.CONTACT, CONTACT_RATE), (_Output.IMU, params.imu.rate),
                              (_Output.DEPTH, params.depth_sensor.rate),
                              (_Output.ALTITUDE, params.altimeter.rate),
@@ -287,7 +288,8 @@ class Simulation:
         outbox = self._outbox
         for output in self._schedule.due(self.sim_time):
             x = self._sample(output, x)
-        outbox += self._schedule.released(self.sim_time)
+        for messages in self._schedule.released(self.sim_time):
+            outbox += messages
         if outbox:
             emit = self._emit
             try:
@@ -385,5 +387,4 @@ class Simulation:
 
     def _hold(self, latency: float, *messages: tuple[Topic, bytes]) -> None:
         """Release ``messages`` (stamped at measurement) once the part's latency (s) of sim time has passed."""
-        for message in messages:
-            self._schedule.hold(self.sim_time + latency, message)
+        self._schedule.hold(self.sim_time + latency, messages)
