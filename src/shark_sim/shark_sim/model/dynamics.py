@@ -209,6 +209,7 @@ def _store(values: Vector6, out: FloatArray, at: int) -> None:
 
 @_inline
 def _minus(a: Vector6, b: Vector6) -> Vector6:
+    """a - b, entry by entry."""
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3], a[4] - b[4], a[5] - b[5])
 
 
@@ -936,8 +937,8 @@ def rk4_step_into(x: FloatArray, prm: FloatArray, kin: FloatArray, fins: FloatAr
 
     ``m_inv`` is masked_inverse(mass_matrix(prm, x_w), mask): it depends on the
     weight and the DOF set only, so a caller holding them fixed computes it once.
-    ``work`` (RK4_ROWS, 12) is scratch. Each stage
-    is x + (c dt) k elementwise, the same rounding as rk4_step's array expressions.
+    ``work`` (RK4_ROWS, 12) is scratch. Each stage is x + (c dt) k elementwise, the same
+    rounding as rk4_step's array expressions.
     """
     stage_inputs_into(prm, kin, work, 0)
     _rk4_stages_into(x, prm, HELD_SLOTS, fins, x_w, m_inv, dt, work, out)
