@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from shark_description.parameters import SharkParameters
 from shark_sim.frames import odometry_numbers
-from shark_sim.sensors import ImuSample, SensorSuite
+from shark_sim.sensors import IMU_FIELD, IMU_FORCE, IMU_ORIENTATION, IMU_RATE, ImuSample, SensorSuite
 from shark_types.wire import Template
 
 FloatArray = NDArray[np.float64]
@@ -35,8 +35,11 @@ class SensorMessages:
         self._imu = Template('sensor_msgs/msg/Imu', {
             'header.frame_id': 'imu_link', 'orientation_covariance': diagonal * orientation,
             'angular_velocity_covariance': diagonal * rate, 'linear_acceleration_covariance': diagonal * force})
+        # In the order of the IMU sample's numbers (shark_sim.sensors.IMU_ORIENTATION and on), so each message
+        # takes one slice of them.
         self._imu_values = self._imu.writer([*_paths('orientation', _XYZW), *_paths('angular_velocity', _XYZ),
                                              *_paths('linear_acceleration', _XYZ)])
+        self._imu_slice = slice(IMU_ORIENTATION.start, IMU_FORCE.stop)
         self._mag = Template('sensor_msgs/msg/MagneticField', {
             'header.frame_id': 'imu_link', 'magnetic_field_covariance': diagonal * field})
         self._mag_values = self._mag.writer(_paths('magnetic_field', _XYZ))
@@ -56,10 +59,18 @@ class SensorMessages:
 
     def imu(self, ns: int, sample: ImuSample) -> tuple[bytes, bytes]:
         """Imu and MagneticField of one IMU sample taken at ``ns``."""
+        numbers = np.empty(IMU_FIELD.stop)
+        numbers[IMU_ORIENTATION], numbers[IMU_RATE] = sample.orientation, sample.angular_rate
+        numbers[IMU_FORCE], numbers[IMU_FIELD] = sample.specific_force, sample.magnetic_field
+        return self.imu_numbers(ns, numbers)
+
+    def imu_numbers(self, ns: int, numbers: FloatArray) -> tuple[bytes, bytes]:
+        """Imu and MagneticField of the IMU sample taken at ``ns`` whose numbers (13,) these are
+        (:meth:`shark_sim.sensors.SensorSuite.imu_numbers`)."""
         self._imu.stamp(ns)
-        self._imu_values(np.concatenate([sample.orientation, sample.angular_rate, sample.specific_force]))
+        self._imu_values(numbers[self._imu_slice])
         self._mag.stamp(ns)
-        self._mag_values(sample.magnetic_field)
+        self._mag_values(numbers[IMU_FIELD])
         return self._imu.payload(), self._mag.payload()
 
     def depth(self, ns: int, pressure: float, depth: float) -> tuple[bytes, bytes]:

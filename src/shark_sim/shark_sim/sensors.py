@@ -62,11 +62,17 @@ def _read(value: float, noise: float, step: float, limit: float) -> float:
     return min(max(value, -limit), limit)
 
 
+# Where _imu_sample puts a sample's numbers: Imu's (orientation, rate, force) then MagneticField's, the order of
+# the messages' fields (:class:`shark_sim.outputs.SensorMessages`), then the walked biases.
+IMU_ORIENTATION, IMU_RATE, IMU_FORCE, IMU_FIELD = slice(0, 4), slice(4, 7), slice(7, 10), slice(10, 13)
+_IMU_BIAS = slice(13, 19)
+
+
 @cached_njit(nogil=True, error_model='numpy')
-def _imu_sample(x: FloatArray, nu_dot: FloatArray, z: FloatArray, accel_bias: FloatArray, gyro_bias: FloatArray,
-                c: FloatArray) -> FloatArray:
-    """One IMU sample from 18 standard normal draws ``z``: (19,) of FLU specific force (m/s^2), rate (rad/s),
-    field (T), the ENU<-FLU quaternion (x, y, z, w), then the walked accelerometer and gyroscope biases (FRD).
+def _imu_sample(x: FloatArray, nu_dot: FloatArray, z: FloatArray, bias: FloatArray, c: FloatArray) -> FloatArray:
+    """One IMU sample from 18 standard normal draws ``z``: (19,) of the ENU<-FLU quaternion (x, y, z, w), FLU rate
+    (rad/s), specific force (m/s^2) and field (T), then the walked accelerometer and gyroscope biases (FRD)
+    of ``bias`` (6,), the accelerometer's first.
 
     The biases random-walk first (draws 0-5), then white noise of the output bandwidth adds to each axis
     (accelerometer 6-8, gyroscope 9-11, magnetometer 12-14); the fusion's orientation jitters by 15-17 on
@@ -77,19 +83,19 @@ def _imu_sample(x: FloatArray, nu_dot: FloatArray, z: FloatArray, accel_bias: Fl
     rot = R_zyx(x[3], x[4], x[5])
     sign = (1.0, -1.0, -1.0)  # FRD -> FLU
     for axis in range(3):
-        accel_b = accel_bias[axis] + c[_C_ACCEL_WALK] * z[axis]
-        gyro_b = gyro_bias[axis] + c[_C_GYRO_WALK] * z[3 + axis]
+        accel_b = bias[axis] + c[_C_ACCEL_WALK] * z[axis]
+        gyro_b = bias[3 + axis] + c[_C_GYRO_WALK] * z[3 + axis]
         out[13 + axis], out[16 + axis] = accel_b, gyro_b
         field = (rot[0, axis] * EARTH_FIELD_NED[0] + rot[1, axis] * EARTH_FIELD_NED[1]
                  + rot[2, axis] * EARTH_FIELD_NED[2])  # R^T b: the field in the body
-        out[axis] = sign[axis] * _read(force[axis] + accel_b, c[_C_ACCEL_NOISE] * z[6 + axis], c[_C_ACCEL_STEP],
-                                       c[_C_ACCEL_RANGE])
-        out[3 + axis] = sign[axis] * _read(x[9 + axis] + gyro_b, c[_C_GYRO_NOISE] * z[9 + axis], c[_C_GYRO_STEP],
+        out[7 + axis] = sign[axis] * _read(force[axis] + accel_b, c[_C_ACCEL_NOISE] * z[6 + axis], c[_C_ACCEL_STEP],
+                                           c[_C_ACCEL_RANGE])
+        out[4 + axis] = sign[axis] * _read(x[9 + axis] + gyro_b, c[_C_GYRO_NOISE] * z[9 + axis], c[_C_GYRO_STEP],
                                            c[_C_GYRO_RANGE])
-        out[6 + axis] = sign[axis] * _read(field, c[_C_MAG_NOISE] * z[12 + axis], c[_C_MAG_STEP], c[_C_MAG_RANGE])
+        out[10 + axis] = sign[axis] * _read(field, c[_C_MAG_NOISE] * z[12 + axis], c[_C_MAG_STEP], c[_C_MAG_RANGE])
     jitter = c[_C_ORIENTATION_NOISE]
-    out[9:13] = quaternion_from_matrix(R_enu_flu(x[3] + jitter * z[15], x[4] + jitter * z[16],
-                                                 x[5] + jitter * z[17]))
+    out[0:4] = quaternion_from_matrix(R_enu_flu(x[3] + jitter * z[15], x[4] + jitter * z[16],
+                                                x[5] + jitter * z[17]))
     return out
 
 
@@ -100,8 +106,8 @@ class SensorSuite:
         self._p = params
         self._rng = np.random.default_rng(seed)
         imu = params.imu
-        self._accel_bias = self._rng.normal(0.0, imu.accel_bias, 3)
-        self._gyro_bias = self._rng.normal(0.0, imu.gyro_bias, 3)
+        accel_bias = self._rng.normal(0.0, imu.accel_bias, 3)
+        self._imu_bias = np.concatenate([accel_bias, self._rng.normal(0.0, imu.gyro_bias, 3)])  # FRD, m/s^2, rad/s
         self._depth_bias = float(self._rng.normal(0.0, params.depth_sensor.bias))
         self._beam = beam_rays(params.altimeter.beam_width)
         self._depth_point = np.array([params.depth_sensor.x, 0.0, params.depth_sensor.z])  # body FRD, m
@@ -115,12 +121,17 @@ class SensorSuite:
 
     def imu(self, x: FloatArray, nu_dot: FloatArray) -> ImuSample:
         """Sample the IMU for state ``x`` (12,) and body acceleration ``nu_dot`` (6,)."""
+        numbers = self.imu_numbers(x, nu_dot)
+        return ImuSample(numbers[IMU_FORCE], numbers[IMU_RATE], numbers[IMU_FIELD], numbers[IMU_ORIENTATION])
+
+    def imu_numbers(self, x: FloatArray, nu_dot: FloatArray) -> FloatArray:
+        """:meth:`imu`'s sample as its numbers (13,), laid out as :data:`IMU_ORIENTATION`, :data:`IMU_RATE`,
+        :data:`IMU_FORCE` and :data:`IMU_FIELD` say: what the simulator's messages take, with no sample object."""
         # The sample's 18 normal draws in one call, in the order the model uses them: the two bias walks,
         # then the accelerometer, gyroscope, magnetometer and orientation noise (three axes each).
-        out = _imu_sample(x, nu_dot, self._rng.standard_normal(18), self._accel_bias, self._gyro_bias,
-                          self._imu_constants)
-        self._accel_bias, self._gyro_bias = out[13:16], out[16:19]
-        return ImuSample(out[0:3], out[3:6], out[6:9], out[9:13])
+        out = _imu_sample(x, nu_dot, self._rng.standard_normal(18), self._imu_bias, self._imu_constants)
+        self._imu_bias = out[_IMU_BIAS]
+        return out[:_IMU_BIAS.start]
 
     def imu_variances(self) -> tuple[float, float, float, float]:
         """Per-axis variances of orientation (rad^2), rate, specific force and field: the noise drawn above."""
