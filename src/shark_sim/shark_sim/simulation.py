@@ -206,7 +206,11 @@ class Simulation:
     @property
     def stamp_ns(self) -> int:
         """The current sim time as a ROS time stamp, ns."""
-        return self._start_ns + round(self.sim_time * _NS)
+        return self._ros_time(self.sim_time)
+
+    def _ros_time(self, time: float) -> int:
+        """The ROS time stamp (ns) of sim time ``time`` (s)."""
+        return self._start_ns + round(time * _NS)
 
     @property
     def state(self) -> FloatArray:
@@ -286,9 +290,11 @@ class Simulation:
         """Sample the outputs due now from state ``x`` (an output may correct it: the seabed's contact), then
         send this step's messages, those made now and the samples whose latency is over, in that order."""
         outbox = self._outbox
-        for output in self._schedule.due(self.sim_time):
-            x = self._sample(output, x)
-        for messages in self._schedule.released(self.sim_time):
+        time = self.sim_time
+        stamp = self._ros_time(time)
+        for output in self._schedule.due(time):
+            x = self._sample(output, x, stamp)
+        for messages in self._schedule.released(time):
             outbox += messages
         if outbox:
             emit = self._emit
@@ -352,14 +358,14 @@ class Simulation:
         """``steps`` steps of servos and vehicle, in one compiled call; the steps taken (fewer on divergence)."""
         return self._vehicle.advance(self._servos, self._servo_limits, self._weight, self._dt, steps)
 
-    def _sample(self, output: _Output, x: FloatArray) -> FloatArray:
-        """Take the output's sample of state ``x``; the state the step's later outputs see (a contact moves it)."""
-        stamp = self.stamp_ns
+    def _sample(self, output: _Output, x: FloatArray, stamp: int) -> FloatArray:
+        """Take the output's sample of state ``x`` now, at ROS time ``stamp`` (ns); the state the step's later
+        outputs see (a contact moves it)."""
         if output is _Output.CONTACT:
             return self._contact(x)
         if output is _Output.IMU:
-            nu_dot = self._vehicle.nu_dot(self._servos, self._weight)
-            imu, mag = self._sensor_messages.imu(stamp, self._sensors.imu(x, nu_dot))
+            numbers = self._sensors.imu_numbers(x, self._vehicle.nu_dot(self._servos, self._weight))
+            imu, mag = self._sensor_messages.imu_numbers(stamp, numbers)
             self._hold(self._params.imu.latency, (Topic.IMU, imu), (Topic.MAGNETIC_FIELD, mag))
         elif output is _Output.DEPTH:
             pressure = self._sensors.pressure(x)
