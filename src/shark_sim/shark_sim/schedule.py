@@ -25,6 +25,7 @@ class _Output(Generic[Key]):
     key: Key
     period: float  # s
     count: int  # outputs made; the next is due at count * period, so rounding never accumulates
+    due_time: float  # count * period, s
     due_step: int  # the first step count whose time reaches the due time
 
 
@@ -39,12 +40,14 @@ class OutputSchedule(Generic[Key, Item]):
     def __init__(self, dt: float) -> None:
         self._dt = dt
         self._outputs: list[_Output[Key]] = []
+        self._first_due = 0  # the least of the outputs' due steps
         self._pending: list[tuple[float, int, int, Item]] = []  # (release s, its step, order, item)
         self._order = itertools.count()
 
     def add(self, key: Key, period: float) -> None:
         """An output every ``period`` s from t = 0, in the order added among those due at one step."""
-        self._outputs.append(_Output(key, period, 0, 0))
+        self._outputs.append(_Output(key, period, 0, 0.0, 0))
+        self._first_due = 0
 
     def step_reaching(self, steps: int, time: float) -> int:
         """The first step count after ``steps`` at which sim time reaches ``time`` (s)."""
@@ -55,21 +58,29 @@ class OutputSchedule(Generic[Key, Item]):
 
     def next_event(self, steps: int) -> int:
         """The first step count after ``steps`` at which an output is due or a sample is released."""
-        # Each output's step is worked out once, when its due time moves; step_reaching is monotonic in
-        # ``steps``, so the earliest of them, or else the next step, is the same as working each out anew.
-        first = min(output.due_step for output in self._outputs)
-        if self._pending:
-            first = min(first, self._pending[0][1])
+        # Each output's step is worked out once, when its due time moves (and the least of them with it);
+        # step_reaching is monotonic in ``steps``, so the earliest of them, or else the next step, is the
+        # same as working each out anew.
+        first = self._first_due
+        if self._pending and self._pending[0][1] < first:
+            first = self._pending[0][1]
         return max(steps + 1, first)
 
     def due(self, time: float) -> list[Key]:
         """The outputs due at sim time ``time`` (s), each then scheduled one period on."""
         keys = []
+        reached = time + EPS
+        first = None
         for output in self._outputs:
-            if time + EPS >= output.count * output.period:
+            if reached >= output.due_time:
                 output.count += 1
-                output.due_step = self.step_reaching(0, output.count * output.period)
+                output.due_time = output.count * output.period
+                output.due_step = self.step_reaching(0, output.due_time)
                 keys.append(output.key)
+            if first is None or output.due_step < first:
+                first = output.due_step
+        if first is not None:
+            self._first_due = first
         return keys
 
     def hold(self, release: float, item: Item) -> None:
