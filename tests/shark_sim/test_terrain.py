@@ -233,7 +233,7 @@ def _every_sample(hmap: HeightMap, origin: np.ndarray, dirs: np.ndarray, max_ran
     out = np.empty(len(dirs))
     terrain._march(hmap.depth, hmap.north0, hmap.east0, hmap.resolution, hmap.shallowest,
                    np.full_like(hmap.tile_shallowest, -np.inf), origin, dirs, max_range,
-                   min(hmap.resolution / 5.0, 0.05), out)
+                   min(hmap.resolution / 5.0, 0.05), False, out)
     return out
 
 
@@ -262,3 +262,18 @@ def test_the_march_steps_over_water_above_the_blocks_and_finds_the_same_ranges(
     i = np.minimum(((north - reef.north0) / reef.resolution).astype(int), reef.depth.shape[0] - 2)
     j = np.minimum(((east - reef.east0) / reef.resolution).astype(int), reef.depth.shape[1] - 2)
     assert np.all(reef.tile_shallowest[i // terrain.TILE, j // terrain.TILE] <= reef.depth_ned(north, east))
+
+
+def test_the_nearest_range_is_the_least_ray_range_to_the_bit(reef: HeightMap, rng: np.random.Generator) -> None:
+    rays = beam_rays(math.radians(30.0))
+    several = 0
+    for k in range(60):
+        origin = np.array([*rng.uniform(-70.0, 70.0, 2), reef.shallowest + rng.uniform(-3.0, 4.0)])
+        tilt = R_zyx(*rng.normal(0.0, 0.4 if k % 2 else 1.2, 3))
+        dirs = np.ascontiguousarray(rays @ tilt.T)
+        every = reef.ray_ranges(origin, dirs, 30.0)
+        assert reef.nearest_range(origin, dirs, 30.0) == float(np.min(every))
+        several += int(np.isfinite(every).sum() > 1)
+    assert several > 30, 'most beams have several rays on the reef, so the bound has work to do'
+    inside = np.array([0.0, 0.0, float(reef.depth_ned(0.0, 0.0)) + 0.5])  # the transducer in the seabed
+    assert reef.nearest_range(inside, rays, 30.0) == 0.0

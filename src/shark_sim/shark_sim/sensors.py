@@ -183,7 +183,7 @@ class SensorSuite:
         if isinstance(seabed, HeightMap):
             if transducer[2] < 0.0:
                 return math.inf
-            distance = float(np.min(seabed.ray_ranges(transducer, self._beam @ rot.T, sonar.range_max)))
+            distance = seabed.nearest_range(transducer, self._beam @ rot.T, sonar.range_max)
             if not math.isfinite(distance):
                 return math.inf
         else:

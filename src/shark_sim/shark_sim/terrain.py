@@ -208,11 +208,23 @@ class HeightMap:
         below a centimetre wherever the seabed is smooth at the cell scale. Compiled:
         the echo sounder casts its beam's rays ten times a second.
         """
+        return self._march(origin, directions, max_range, nearest=False)
+
+    def nearest_range(self, origin: FloatArray, directions: FloatArray, max_range: float) -> float:
+        """The least of :meth:`ray_ranges` (m), the same number; inf if no ray meets the seabed within
+        ``max_range``.
+
+        Faster: a ray is marched only as far as the nearest hit of the rays before it,
+        since a crossing beyond that cannot be the least.
+        """
+        return float(np.min(self._march(origin, directions, max_range, nearest=True)))
+
+    def _march(self, origin: FloatArray, directions: FloatArray, max_range: float, nearest: bool) -> FloatArray:
         origin = np.ascontiguousarray(origin, dtype=np.float64)
         dirs = np.ascontiguousarray(directions, dtype=np.float64)
         out = np.empty(dirs.shape[0])
         _march(self.depth, self.north0, self.east0, self.resolution, self.shallowest, self.tile_shallowest,
-               origin, dirs, float(max_range), min(self.resolution / 5.0, 0.05), out)
+               origin, dirs, float(max_range), min(self.resolution / 5.0, 0.05), nearest, out)
         return out
 
 
@@ -293,19 +305,24 @@ def _clear_samples(tiles: FloatArray, north0: float, east0: float, inverse_resol
 
 @cached_njit(nogil=True)
 def _march(grid: FloatArray, north0: float, east0: float, resolution: float, shallowest: float, tiles: FloatArray,
-           origin: FloatArray, dirs: FloatArray, max_range: float, step: float, out: FloatArray) -> None:
-    """HeightMap.ray_ranges into ``out`` (k,).
+           origin: FloatArray, dirs: FloatArray, max_range: float, step: float, nearest: bool,
+           out: FloatArray) -> None:
+    """HeightMap.ray_ranges into ``out`` (k,); with ``nearest``, only the least of them is sure to be there.
 
     Samples that are surely above the seabed (above their block's shallowest depth) are stepped over without
     interpolating the seabed under them: their gaps would have been positive, so the march goes on past them
     as it would have, on the same samples (the same sums of ``step``); the gap of the sample before a crossing
     is taken when the crossing is found. The ranges are those of evaluating every sample.
+
+    With ``nearest``, each ray's march ends at the nearest hit so far instead of ``max_range``: a crossing past
+    it is no nearer, so that ray's range is left at inf, and the least range is the same number.
     """
     if _gap(grid, north0, east0, resolution, origin, dirs[0], 0.0) <= 0.0:
         out[:] = 0.0  # the transducer is in the seabed
         return
     rows, cols = grid.shape
     inverse_resolution = 1.0 / resolution
+    limit = max_range  # how far a ray is marched
     for k in range(dirs.shape[0]):
         direction = dirs[k]
         out[k] = math.inf
@@ -321,7 +338,7 @@ def _march(grid: FloatArray, north0: float, east0: float, resolution: float, sha
         g1 = 1.0  # no crossing yet
         g0_known = False
         g0 = 0.0
-        while s0 <= max_range:
+        while s0 <= limit:
             s1 = s0 + step
             clear = _clear_samples(tiles, north0, east0, inverse_resolution, rows, cols,
                                    (origin[0] + s1 * direction[0], origin[1] + s1 * direction[1],
@@ -329,7 +346,7 @@ def _march(grid: FloatArray, north0: float, east0: float, resolution: float, sha
             if clear:
                 s0, g0_known = s1, False
                 for _ in range(clear - 1):  # the loop's own steps over the others, its range check included
-                    if s0 > max_range:
+                    if s0 > limit:
                         break
                     s0 += step
                 continue
@@ -349,8 +366,10 @@ def _march(grid: FloatArray, north0: float, east0: float, resolution: float, sha
             else:
                 s1, g1 = s, g
         hit = s0 + g0 * (s1 - s0) / (g0 - g1)
-        if hit <= max_range:
+        if hit <= limit:
             out[k] = hit
+            if nearest:
+                limit = hit
 
 
 # The procedural reef, a fore-reef terrace with spurs and grooves and coral heads. Scales:
