@@ -15,7 +15,8 @@
    a wait set until the sample is there, as a node's spin does, is the floor for a
    receiver that does not burn a core waiting.
 4. The simulation core in the same run (``Simulation.advance`` with its outputs built
-   but not sent): sim_node's cost before the transport.
+   but not sent, over the default reef as sim_node has it): sim_node's cost before the
+   transport.
 5. The bare model in the same run: the simulator's own compiled step
    (``Vehicle.advance``, servo bank and RK4) alone, as a real-time factor: the
    ceiling the node's real-time factor is set beside.
@@ -51,6 +52,7 @@ from shark_sim import servo
 from shark_sim.model import dynamics as dyn
 from shark_sim.model.vehicle import Vehicle
 from shark_sim.simulation import Simulation, SimulationConfig
+from shark_sim.terrain import TerrainSpec
 
 T = TypeVar('T')
 
@@ -217,8 +219,10 @@ def bare_model_factor(seconds: float = 20.0) -> float:
 
 def simulation_factor(seconds: float = 20.0) -> float:
     """Sim seconds per wall second of the simulation core (``Simulation.advance``: model, sensors, messages as
-    CDR bytes, at 1 kHz with a beating tail) with no transport: what sim_node costs before DDS."""
-    sim = Simulation(load_parameters(), SimulationConfig(initial_depth=5.0), lambda topic, payload: None)
+    CDR bytes, at 1 kHz with a beating tail, over sim_node's default seabed) with no transport: what sim_node
+    costs before DDS."""
+    config = SimulationConfig(initial_depth=5.0, terrain=TerrainSpec.from_parameter('reef'))
+    sim = Simulation(load_parameters(), config, lambda topic, payload: None)
     sim.set_setpoint(servo.TAIL, np.array([0.3, 0.4, 0.5]), np.array([1.0, 1.0, 1.0]))
     sim.advance(1000)
     start = time.perf_counter()
