@@ -208,7 +208,7 @@ class HeightMap:
         below a centimetre wherever the seabed is smooth at the cell scale. Compiled:
         the echo sounder casts its beam's rays ten times a second.
         """
-        return self._march(origin, directions, max_range, nearest=False)
+        return self._ranges(origin, directions, max_range, nearest=False)
 
     def nearest_range(self, origin: FloatArray, directions: FloatArray, max_range: float) -> float:
         """The least of :meth:`ray_ranges` (m), the same number; inf if no ray meets the seabed within
@@ -217,9 +217,9 @@ class HeightMap:
         Faster: a ray is marched only as far as the nearest hit of the rays before it,
         since a crossing beyond that cannot be the least.
         """
-        return float(np.min(self._march(origin, directions, max_range, nearest=True)))
+        return float(np.min(self._ranges(origin, directions, max_range, nearest=True)))
 
-    def _march(self, origin: FloatArray, directions: FloatArray, max_range: float, nearest: bool) -> FloatArray:
+    def _ranges(self, origin: FloatArray, directions: FloatArray, max_range: float, nearest: bool) -> FloatArray:
         origin = np.ascontiguousarray(origin, dtype=np.float64)
         dirs = np.ascontiguousarray(directions, dtype=np.float64)
         out = np.empty(dirs.shape[0])
