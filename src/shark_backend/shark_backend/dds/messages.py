@@ -8,8 +8,9 @@ same store. For each type this module provides:
 
 - a message class shaped like rosidl's Python classes: constructible with
   defaults, fields assigned as attributes, numeric arrays as numpy arrays;
-- CDR (XCDR1, little endian) through rosbags' serializer, which reads the
-  attributes of any object, so these classes serialize as they are;
+- CDR (XCDR1, little endian) through :mod:`shark_backend.dds.cdr`'s generated codecs,
+  which read the attributes of any object, so these classes serialize as they are,
+  and decode into rosbags' classes;
 - the RIHS01 type hash, with rosidl's rule that ``char`` hashes as ``uint8``
   (rosbags 0.11.9 hashes it as ``char``), from ``shark_types``;
 - the DDS type name ``pkg::msg::dds_::Name_`` and a cyclonedds IdlStruct with the
@@ -18,6 +19,7 @@ same store. For each type this module provides:
 
 from __future__ import annotations
 
+import struct
 import threading
 from collections.abc import Callable
 from functools import cache
@@ -29,6 +31,7 @@ from cyclonedds.idl import IdlStruct, make_idl_struct
 from cyclonedds.idl import types as idl
 from rosbags.typesys import get_types_from_msg
 
+from shark_backend.dds import cdr
 from shark_backend.errors import BackendError
 
 # The one typestore and hash rule, shared with rclpy processes and the bag tools; re-exported for the backend.
@@ -97,27 +100,6 @@ def _default(node: tuple[int, Any]) -> Callable[[], object]:
         element = _default(inner)
         return lambda: [element() for _ in range(size)]
     return list
-
-
-@cache
-def _numeric_fields(typename: str) -> tuple[tuple[str, type[np.generic]], ...]:
-    out = []
-    for name, (kind, detail) in _fields(typename):
-        if kind in (_NODE_ARRAY, _NODE_SEQUENCE) and detail[0][0] == _NODE_BASE and detail[0][1][0] in _BASE_DTYPES:
-            out.append((name, _BASE_DTYPES[detail[0][1][0]]))
-    return tuple(out)
-
-
-@cache
-def _nested_fields(typename: str) -> tuple[tuple[str, str, bool], ...]:
-    """(field, its message type, whether it is a sequence/array of them) for message-typed fields."""
-    out = []
-    for name, (kind, detail) in _fields(typename):
-        if kind == _NODE_NAME:
-            out.append((name, detail, False))
-        elif kind in (_NODE_ARRAY, _NODE_SEQUENCE) and detail[0][0] == _NODE_NAME:
-            out.append((name, detail[0][1], True))
-    return tuple(out)
 
 
 class Message:
@@ -196,34 +178,18 @@ def typename_of(message_type: type) -> str:
 
 
 @cache
-def _has_numeric_arrays(typename: str) -> bool:
-    """Whether ``typename`` holds a numeric array at any depth (else there is nothing to normalize)."""
-    return bool(_numeric_fields(typename)) or any(_has_numeric_arrays(inner)
-                                                  for _, inner, _ in _nested_fields(typename))
-
-
-def _normalized(message: object, typename: str) -> None:
-    """Turn lists assigned to numeric array fields into numpy arrays, as rosidl accepts lists."""
-    if not _has_numeric_arrays(typename):
-        return
-    for name, dtype in _numeric_fields(typename):
-        value = getattr(message, name)
-        if isinstance(value, (bytes, bytearray, memoryview)):
-            setattr(message, name, np.frombuffer(value, dtype=dtype).copy())
-        elif not isinstance(value, np.ndarray) or value.dtype != dtype:
-            setattr(message, name, np.asarray(value, dtype=dtype))
-    for name, inner, many in _nested_fields(typename):
-        value = getattr(message, name)
-        for element in value if many else (value,):
-            _normalized(element, inner)
+def _codec(typename: str) -> cdr.Codec:
+    _fields(typename)  # a known type, its service's parts registered
+    return cdr.codec(typename)
 
 
 def serialize(message: object, typename: str) -> bytes:
-    """CDR bytes with the XCDR1 little-endian header ``00 01 00 00``."""
+    """CDR bytes with the XCDR1 little-endian header ``00 01 00 00``; numeric arrays may be lists or bytes, as
+    rosidl accepts them."""
+    encode = _codec(typename).encode
     try:
-        _normalized(message, typename)
-        return bytes(typestore().serialize_cdr(message, typename))
-    except (AttributeError, TypeError, ValueError, KeyError) as err:
+        return encode(message)
+    except (AttributeError, TypeError, ValueError, KeyError, struct.error) as err:
         raise MessageTypeError(f'cannot serialize a {typename}: {err}') from err
 
 
@@ -240,10 +206,7 @@ def padded(payload: bytes) -> bytes:
 
 def deserialize(data: bytes | memoryview, typename: str) -> object:
     """A message from CDR bytes (rosbags' dataclass: same fields as the generated class)."""
-    try:
-        return typestore().deserialize_cdr(bytes(data), typename)
-    except Exception as err:  # rosbags raises several kinds for malformed data
-        raise MessageTypeError(f'cannot deserialize a {typename}: {err}') from err
+    return deserializer(typename)(bytes(data))
 
 
 _LITTLE_ENDIAN = b'\x00\x01'  # the XCDR1 encapsulation every ROS 2 writer on x86 and ARM sends
@@ -251,28 +214,19 @@ _LITTLE_ENDIAN = b'\x00\x01'  # the XCDR1 encapsulation every ROS 2 writer on x8
 
 @cache
 def deserializer(typename: str) -> Callable[[bytes], object]:
-    """``deserialize`` for one type, with rosbags' look-ups (typestore, message definition) done once.
+    """``deserialize`` for one type: little-endian CDR through the type's generated decoder, big-endian
+    (which no ROS 2 writer on x86 or ARM sends) through rosbags'."""
+    decode = _codec(typename).decode
 
-    A subscription decodes every sample through it; little-endian CDR goes straight to
-    rosbags' generated decoder, with the same checks as :func:`deserialize`, anything
-    else through :func:`deserialize`.
-    """
-    store = typestore()
-    definition = store.get_msgdef(typename)
-    decode, cls = definition.deserialize_cdr_le, definition.cls
-
-    def fast(data: bytes) -> object:
-        if data[:2] != _LITTLE_ENDIAN:
-            return deserialize(data, typename)
+    def decoded(data: bytes) -> object:
         try:
-            message, end = decode(data[4:], 0, cls, store)
-        except Exception as err:  # as deserialize: rosbags raises several kinds for malformed data
+            if data[:2] != _LITTLE_ENDIAN:
+                return typestore().deserialize_cdr(data, typename)
+            return decode(data)
+        except Exception as err:  # rosbags raises several kinds for malformed data
             raise MessageTypeError(f'cannot deserialize a {typename}: {err}') from err
-        if end + 4 + 3 < len(data):
-            raise MessageTypeError(f'cannot deserialize a {typename}: CDR message size mismatch')
-        return message
 
-    return fast
+    return decoded
 
 
 def _idl_type(node: tuple[int, Any]) -> object:
