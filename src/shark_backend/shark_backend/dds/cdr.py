@@ -335,7 +335,7 @@ class _Decoder:
         if kind == _NODE_NAME:
             values = [self.node(inner, f'{label}.{name}') for name, inner in _fields(detail)]
             target = self.src.name('m')
-            cls = self.src.name('C', typestore().get_msgdef(detail).cls)
+            cls = self.src.name('C', typestore().types[detail])
             self.constructions.append(f'{target} = {cls}({", ".join(values)})')
             return target
         if kind == _NODE_ARRAY:
