@@ -17,14 +17,15 @@ from shark_description.parameters import FormulationName, SharkParameters
 from shark_sim import metrics
 from shark_sim.batch import Case, simulate
 from shark_sim.calibrate import cruise_speeds
-from shark_sim.figures import COMPARISON_FIGURE, FIGURES
+from shark_sim.figures import FIGURES
 from shark_sim.model.vehicle import DofSet
 from shark_sim.reproduce import (
+    COMPARISON_FIGURE,
     EXPERIMENT_TAIL,
+    DrawingWorkers,
     ExperimentError,
     build_cases,
     default_experiment_file,
-    draw_in_two_processes,
     load_experiments,
 )
 
@@ -233,15 +234,19 @@ def test_command_line_reports_bad_input(tmp_path: Path) -> None:
     assert 'nope.yaml' in done.stderr
 
 
-def test_drawings_run_in_two_processes_and_a_failure_fails_the_run(tmp_path: Path) -> None:
-    def fail() -> None:
-        raise OSError('disk full')
+def test_drawing_workers_draw_what_they_are_sent_and_a_failure_fails_the_run(tmp_path: Path) -> None:
+    # os.mkdir stands in for a drawing: it lands a directory, or fails when its parent is missing.
+    with DrawingWorkers('os') as workers:
+        workers.draw([('mkdir', (str(tmp_path / name),)) for name in 'abc'])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['a', 'b', 'c']  # both workers' share
+    with DrawingWorkers('os') as workers, pytest.raises(RuntimeError, match='exit code 1'):
+        workers.draw([('mkdir', (str(tmp_path / 'missing' / 'x'),)), ('mkdir', (str(tmp_path / 'd'),))])
+    assert (tmp_path / 'd').exists()  # the other worker's drawing still lands
 
-    def mark(name: str) -> None:
-        (tmp_path / name).write_text(name, encoding='utf-8')
 
-    draw_in_two_processes([lambda: mark('a'), lambda: mark('b'), lambda: mark('c')])
-    assert sorted(p.name for p in tmp_path.iterdir()) == ['a', 'b', 'c']  # the child's files too
-    with pytest.raises(RuntimeError, match='exit code 1'):
-        draw_in_two_processes([fail, lambda: mark('d')])  # the child fails, the parent's drawing still lands
-    assert (tmp_path / 'd').exists()
+def test_drawing_workers_given_nothing_stop_when_left() -> None:
+    with DrawingWorkers('os') as workers:
+        processes = [process for process, _ in workers._workers]
+        assert len(processes) == 2
+        assert all(process.is_alive() for process in processes)
+    assert all(process.exitcode == 0 for process in processes)

@@ -142,9 +142,6 @@ def write_all(out_dir: Path, traj: Trajectories, result: dict[str, Any]) -> list
     return paths
 
 
-COMPARISON_FIGURE = 'formulations_compared.png'
-
-
 def write_comparison(path: Path, results: dict[str, dict[str, Any]]) -> Path:
     """One figure setting the formulations side by side: speed, turning radius, diving velocity."""
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))

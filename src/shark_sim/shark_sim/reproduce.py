@@ -13,14 +13,15 @@ two side by side, and the three-way ``comparison.md`` into the output folder.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import importlib
 import json
 import math
 import multiprocessing
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -438,32 +439,86 @@ def finite_or_none(node: object) -> object:
     return node
 
 
-def draw_in_two_processes(drawings: Sequence[Callable[[], object]]) -> None:
-    """Run the figure drawings, every other one in a forked child: matplotlib is single-threaded, the machine has two
-    cores, and a forked child inherits the trajectories without pickling them. Serial where fork is unavailable.
+Drawing = tuple[str, tuple[Any, ...]]  # a function of the drawing module by name, and its arguments
+COMPARISON_FIGURE = 'formulations_compared.png'  # beside metrics.json: the formulations side by side
 
-    Raises:
-        RuntimeError: the child failed (its traceback is on stderr).
+
+class DrawingWorkers:
+    """Processes that draw the figures, forked before the batch runs.
+
+    matplotlib is single-threaded and slow to import (half a second): each worker imports
+    the drawing module while the parent loads and starts the batch, mostly on one core,
+    then waits for its share of the drawings. Drawings are sent as a function's name in
+    that module and its arguments (pickled: the parent never imports matplotlib). Where
+    fork is unavailable the parent draws them itself. Use as a context manager: leaving
+    it stops the workers that were given nothing.
+
+    Args:
+        module: The drawing module, imported by each worker.
+        count: Workers (the machine's two cores).
 
     """
-    if len(drawings) < 2 or 'fork' not in multiprocessing.get_all_start_methods():
-        for draw in drawings:
-            draw()
-        return
-    child = multiprocessing.get_context('fork').Process(target=_draw_all, args=(drawings[0::2],))
-    child.start()
-    try:
-        _draw_all(drawings[1::2])
-    finally:
-        child.join()
-    if child.exitcode != 0:
-        msg = f'figures: the drawing process failed with exit code {child.exitcode}'
-        raise RuntimeError(msg)
+
+    def __init__(self, module: str = 'shark_sim.figures', count: int = 2) -> None:
+        self._module = module
+        self._workers: list[tuple[Any, Any]] = []  # (process, parent's end of its pipe)
+        if 'fork' not in multiprocessing.get_all_start_methods():
+            return
+        context = multiprocessing.get_context('fork')
+        for _ in range(count):
+            mine, theirs = context.Pipe()
+            process = context.Process(target=_draw_sent, args=(theirs, module), daemon=True)
+            process.start()
+            theirs.close()
+            self._workers.append((process, mine))
+
+    def __enter__(self) -> DrawingWorkers:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        for process, pipe in self._workers:
+            if process.exitcode is None and not pipe.closed:
+                pipe.send(None)  # nothing to draw: stop
+            process.join(timeout=30.0)
+            if process.is_alive():
+                process.terminate()
+                process.join()
+        self._workers = []
+
+    def draw(self, drawings: Sequence[Drawing]) -> None:
+        """Draw ``drawings``, shared round the workers, and wait for them all.
+
+        Raises:
+            RuntimeError: a worker failed (its traceback is on stderr); the others' drawings still land.
+
+        """
+        if not self._workers:
+            module = importlib.import_module(self._module)
+            for name, args in drawings:
+                getattr(module, name)(*args)
+            return
+        count = len(self._workers)
+        for k, (_, pipe) in enumerate(self._workers):
+            with contextlib.suppress(OSError):  # a worker that is gone: its exit code says why
+                pipe.send(list(drawings[k::count]))
+            pipe.close()
+        failed = []
+        for process, _ in self._workers:
+            process.join()
+            if process.exitcode != 0:
+                failed.append(str(process.exitcode))
+        self._workers = []
+        if failed:
+            msg = f'figures: a drawing process failed with exit code {", ".join(failed)}'
+            raise RuntimeError(msg)
 
 
-def _draw_all(drawings: Sequence[Callable[[], object]]) -> None:
-    for draw in drawings:
-        draw()
+def _draw_sent(pipe: Any, module_name: str) -> None:
+    """A drawing worker: import the module, then draw what arrives (None: nothing)."""
+    module = importlib.import_module(module_name)
+    drawings = pipe.recv()
+    for name, args in drawings or ():
+        getattr(module, name)(*args)
 
 
 def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = False,
@@ -473,9 +528,19 @@ def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = 
     ``dask`` (a dask.distributed Client) runs the batch on its cluster instead of in
     this process: the same trajectories, chunks of cases on the workers.
     """
-    from shark_sim import figures  # noqa: PLC0415 - matplotlib is slow to import; only here
-
     out_dir.mkdir(parents=True, exist_ok=True)
+    with DrawingWorkers() as workers:
+        results, record = _simulate_and_draw(out_dir, params, exp, workers, quiet, dask)
+    (out_dir / 'comparison.md').write_text(comparison_table(results, params), encoding='utf-8')
+    results['run'] = record
+    with (out_dir / 'metrics.json').open('w', encoding='utf-8') as stream:
+        json.dump(finite_or_none(results), stream, indent=2, default=_json_default)
+    return results
+
+
+def _simulate_and_draw(out_dir: Path, params: SharkParameters, exp: Experiments, workers: DrawingWorkers,
+                       quiet: bool, dask: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+    """:func:`run`'s batch, metrics and figures: each formulation's results, and the run's record."""
     trim = zero_lift_fin_angle(params)
     groups = {f: build_cases(exp, f, params.formulations.get(f).six_dof, trim) for f in FORMULATIONS}
     cases = [case for group in groups.values() for case in group]
@@ -490,7 +555,7 @@ def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = 
                                        label=None if quiet else f'simulating {len(cases)} cases on Dask')
     sim_seconds = time.monotonic() - start
     results: dict[str, Any] = {}
-    drawings: list[Callable[[], object]] = []
+    drawings: list[Drawing] = []
     first = 0
     for formulation, group in groups.items():
         part = _subset(traj, first, len(group))
@@ -500,15 +565,11 @@ def run(out_dir: Path, params: SharkParameters, exp: Experiments, quiet: bool = 
         results[formulation.value] = result
         folder = out_dir / formulation.value
         folder.mkdir(exist_ok=True)
-        drawings.append(partial(figures.write_all, folder, part, result))
-    drawings.append(partial(figures.write_comparison, out_dir / figures.COMPARISON_FIGURE, results))
-    draw_in_two_processes(drawings)
-    (out_dir / 'comparison.md').write_text(comparison_table(results, params), encoding='utf-8')
-    results['run'] = {'cases': len(cases), 'duration_s': exp.duration, 'dt_s': exp.dt,
-                      'case_steps': len(cases) * round(exp.duration / exp.dt), 'wall_time_s': sim_seconds}
-    with (out_dir / 'metrics.json').open('w', encoding='utf-8') as stream:
-        json.dump(finite_or_none(results), stream, indent=2, default=_json_default)
-    return results
+        drawings.append(('write_all', (folder, part, result)))
+    drawings.append(('write_comparison', (out_dir / COMPARISON_FIGURE, results)))
+    workers.draw(drawings)
+    return results, {'cases': len(cases), 'duration_s': exp.duration, 'dt_s': exp.dt,
+                     'case_steps': len(cases) * round(exp.duration / exp.dt), 'wall_time_s': sim_seconds}
 
 
 def default_experiment_file() -> Path:
