@@ -12,14 +12,15 @@ PERIODS = {'tail': 0.02, 'fins': 0.02, 'weight': 0.01}
 
 def test_paced_steps_catch_up_at_most_ten_ticks() -> None:
     pacing = Pacing(DT, real_time=True)
-    assert pacing.steps_per_tick == 10
     assert pacing.paced_steps(0.0049) == 4
     assert pacing.paced_steps(-0.002) == 0, 'ahead of the wall clock: wait'
-    assert pacing.paced_steps(5.0) == 100, 'far behind: ten ticks at most, not a stall'
+    assert pacing.paced_steps(5.0) == 10, 'far behind: ten 1 ms ticks at most, not a stall'
+    assert Pacing(0.0005, real_time=True).paced_steps(5.0) == 20, 'the same sim time at a finer step'
 
 
 def test_free_running_waits_for_the_start_and_the_real_time_factor() -> None:
     pacing = Pacing(DT, real_time=False, wall_start=100.0, max_factor=2.0)
+    assert pacing.steps_per_tick == 10, 'a free tick is 10 ms of sim time'
     assert pacing.free_steps(0.0, wall=99.9) == 0, 'before the start delay is over'
     assert pacing.free_steps(1.9, wall=101.0) == 10
     assert pacing.free_steps(2.0, wall=101.0) == 0, 'two sim seconds per wall second at most'

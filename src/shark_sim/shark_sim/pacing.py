@@ -22,7 +22,9 @@ class Pacing:
     Attributes:
         dt: The integration step, s.
         real_time: Paced to the wall clock; else free-running.
-        tick: The node's tick period when paced, and the sim time one free-running tick advances, s.
+        paced_period: Wall time between two paced ticks, s: each output goes out within this of its time, and a
+            setpoint that arrives while a tick runs waits at most one period's work.
+        free_tick: The sim time one free-running tick advances, s.
         wall_start: Free-running: the wall time of the first step (a start delay after launch), s.
         max_factor: Free-running: at most this many sim seconds per wall second; 0 is unlimited.
 
@@ -30,18 +32,20 @@ class Pacing:
 
     dt: float
     real_time: bool
-    tick: float = 0.01
+    paced_period: float = 0.001
+    free_tick: float = 0.01
     wall_start: float = 0.0
     max_factor: float = 0.0
 
     @property
     def steps_per_tick(self) -> int:
-        """Steps one tick takes when nothing is behind or held."""
-        return max(1, round(self.tick / self.dt))
+        """Steps a free-running tick takes when nothing holds it."""
+        return max(1, round(self.free_tick / self.dt))
 
     def paced_steps(self, behind: float) -> int:
-        """Paced: the steps for ``behind`` s of wall time not yet simulated, at most ten ticks' worth."""
-        return max(0, min(int(behind / self.dt), 10 * self.steps_per_tick))
+        """Paced: the steps for ``behind`` s of wall time not yet simulated, at most ten ticks' worth: a late node
+        catches up at ten times real time, never in a burst the controllers' wall-clock timers cannot follow."""
+        return max(0, min(int(behind / self.dt), round(10 * self.paced_period / self.dt)))
 
     def free_steps(self, sim_time: float, wall: float) -> int:
         """Free-running: a tick's steps, or none before the start or ahead of the real-time factor."""

@@ -154,8 +154,8 @@ class SimNode(PublishCounts, Node):
             self._inputs['setpoint'] = self.create_subscription(AutopilotSetpoint, 'autopilot/setpoint',
                                                                 self._on_autopilot_setpoint, COMMAND_QOS)
         self._tf_static_pub.publish(self._simulation.static_tf())
-        # Paced: a 100 Hz tick steps as far as the wall clock has gone. Free: step every spin.
-        self._step_timer = self.create_timer(self._pacing.tick if real_time else 0.0, self._tick)
+        # Paced: a 1 kHz tick steps as far as the wall clock has gone. Free: step every spin.
+        self._step_timer = self.create_timer(self._pacing.paced_period if real_time else 0.0, self._tick)
         if self._gate is not None:
             # While held (at t = 0 for the graph, at a frame for its inputs) the step timer is off, so spinning
             # idles on the wait set (a busy loop would take the very core the controllers need); this one
