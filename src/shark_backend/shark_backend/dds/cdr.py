@@ -37,7 +37,7 @@ _DTYPES = {'bool': np.dtype(np.bool_), 'byte': np.dtype(np.byte), 'char': np.dty
 # Written from: a byte array takes 0 to 255, as rosidl's and the backend's message classes hold it (uint8).
 _WRITE_DTYPES = {**_DTYPES, 'byte': np.dtype(np.uint8)}
 _STRING_ALIGNMENT = 4  # a string is its uint32 length, then its bytes and a NUL
-_MINIMUM_STRING = 5
+_MINIMUM_STRING = 5  # the fewest bytes a string takes: its length and the NUL
 
 
 class CodecError(ValueError):
@@ -93,7 +93,8 @@ class _Alignment:
     def advance(self, size: int) -> None:
         self.phase = (self.phase + size) % self.modulus
 
-    def unknown(self, modulus: int = 1) -> None:
+    def aligned_to(self, modulus: int = 1) -> None:
+        """From here the position is known only to be a multiple of ``modulus`` (1: nothing is known)."""
         self.modulus, self.phase = modulus, 0
 
 
@@ -166,7 +167,7 @@ class _Encoder:
         self.src.emit(self.depth, f'if {pad_name}:')
         self.src.emit(self.depth + 1, f'out.append(ZEROS[{pad_name}])')
         self.src.emit(self.depth + 1, f'pos += {pad_name}')
-        self.at.unknown(alignment)
+        self.at.aligned_to(alignment)
 
     def primitive(self, expr: str, base: str) -> None:
         size = _size(base)
@@ -183,7 +184,7 @@ class _Encoder:
         self.src.emit(self.depth, f'out.append({encoded})')
         self.src.emit(self.depth, 'out.append(NUL)')
         self.src.emit(self.depth, f'pos += len({encoded}) + 1')
-        self.at.unknown()
+        self.at.aligned_to()
 
     def node(self, expr: str, node: tuple[int, Any], label: str) -> None:
         kind, detail = node
@@ -241,7 +242,7 @@ class _Encoder:
                 self.flush()
             self.src.emit(self.depth, f'out.append({array}.tobytes())')
             self.src.emit(self.depth, f'pos += len({array}) * {size}')
-            self.at.unknown(min(size, _STRING_ALIGNMENT))
+            self.at.aligned_to(min(size, _STRING_ALIGNMENT))
             return
         items = self.src.name('items')
         self.src.emit(self.depth, f'{items} = {expr}')
@@ -256,7 +257,7 @@ class _Encoder:
         inner = _Encoder(self.src, self.depth + 1, _Alignment(1, 0))
         inner.node(item, element, f'{label}[]')
         inner.flush()
-        self.at.unknown()
+        self.at.aligned_to()
 
     def _dtype(self, base: str) -> str:
         return self.src.name('D', _WRITE_DTYPES[base])
@@ -296,7 +297,7 @@ class _Decoder:
             return
         self.flush()
         self.src.emit(self.depth, self._aligned(alignment))
-        self.at.unknown(alignment)
+        self.at.aligned_to(alignment)
 
     @staticmethod
     def _aligned(alignment: int) -> str:
@@ -324,7 +325,7 @@ class _Decoder:
                                       f'NUL expected, " + str(len(data) - pos) + " bytes left")')
         self.src.emit(self.depth, f'{target} = str(data[pos:{end} - 1], "utf-8")')
         self.src.emit(self.depth, f'pos = {end}')
-        self.at.unknown()
+        self.at.aligned_to()
         return target
 
     def node(self, node: tuple[int, Any], label: str) -> str:
@@ -375,7 +376,7 @@ class _Decoder:
                     self.src.emit(self.depth, f'if {count}:')
                     self.src.emit(self.depth + 1, f'pos += {pad}')
             target = self._numbers(base, count, label)
-            self.at.unknown(min(size, _STRING_ALIGNMENT))
+            self.at.aligned_to(min(size, _STRING_ALIGNMENT))
             return target
         least = _MINIMUM_STRING if element[0] == _NODE_BASE else 1
         self.src.emit(self.depth, f'if {count} * {least} > len(data) - pos:')
@@ -391,7 +392,7 @@ class _Decoder:
         value = inner.node(element, f'{label}[]')
         inner.flush()
         self.src.emit(self.depth + 1, f'{target}.append({value})')
-        self.at.unknown()
+        self.at.aligned_to()
         return target
 
 
