@@ -61,7 +61,11 @@ def assert_same(mine: object, theirs: object, where: str) -> None:
         assert mine == theirs, where
 
 
-@pytest.mark.parametrize('typename', sorted(typestore().fielddefs))
+# Every message type of the store, and the parts of the backend's services (which it registers there).
+ALL_TYPES = sorted({*typestore().fielddefs, *m._service_definitions()})
+
+
+@pytest.mark.parametrize('typename', ALL_TYPES)
 def test_bytes_and_messages_are_rosbags_for_every_type(typename: str) -> None:
     store, codec = typestore(), cdr.codec(typename)
     rng = np.random.default_rng(sum(typename.encode()))
