@@ -24,7 +24,8 @@ class Pacing:
         real_time: Paced to the wall clock; else free-running.
         paced_period: Wall time between two paced ticks, s: each output goes out within this of its time, and a
             setpoint that arrives while a tick runs waits at most one period's work.
-        free_tick: The sim time one free-running tick advances, s.
+        free_tick: The sim time one free-running tick advances, s; the node's /clock goes out after each.
+        ticks_per_spin: Free-running ticks the node takes between two looks at its inputs.
         wall_start: Free-running: the wall time of the first step (a start delay after launch), s.
         max_factor: Free-running: at most this many sim seconds per wall second; 0 is unlimited.
 
@@ -34,6 +35,7 @@ class Pacing:
     real_time: bool
     paced_period: float = 0.001
     free_tick: float = 0.01
+    ticks_per_spin: int = 1
     wall_start: float = 0.0
     max_factor: float = 0.0
 

@@ -104,8 +104,11 @@ class SimNode(PublishCounts, Node):
         self._params: SharkParameters = load_parameter_string(params_file)
         dt = 1.0 / float(self.get_parameter('rate_hz').value)
         real_time = bool(self.get_parameter('real_time').value)
+        # A free-running spin covers one servo frame, the finest step the actuators take a setpoint on.
+        free_tick = Pacing.free_tick
         self._pacing = Pacing(dt, real_time, wall_start=time.monotonic() + float(self.get_parameter(
-            'start_delay').value), max_factor=float(self.get_parameter('max_real_time_factor').value))
+            'start_delay').value), max_factor=float(self.get_parameter('max_real_time_factor').value),
+            ticks_per_spin=max(1, round(1.0 / self._params.joint_servo.update_rate / free_tick)))
         self._duration = float(self.get_parameter('duration').value)
         self._lockstep_timeout = float(self.get_parameter('lockstep_timeout').value)
         start_ns = 0 if not real_time else self.get_clock().now().nanoseconds
@@ -311,30 +314,43 @@ class SimNode(PublishCounts, Node):
 
     # stepping
     def _tick(self) -> None:
-        if self._simulation.diverged is not None:
-            return
         if self._pacing.real_time:
-            behind = (self.get_clock().now().nanoseconds - self._simulation.stamp_ns) / _NS
-            steps = self._pacing.paced_steps(behind)
-        else:
-            steps = self._pacing.free_steps(self.sim_time, time.monotonic())
-            if steps == 0:
+            if self._simulation.diverged is None:
+                behind = (self.get_clock().now().nanoseconds - self._simulation.stamp_ns) / _NS
+                self._step(self._pacing.paced_steps(behind))
+            return
+        # Free-running: a spin's ticks, each ending on its /clock; the controllers' inputs come in between spins.
+        for _ in range(self._pacing.ticks_per_spin):
+            steps = self._free_steps()
+            if steps == 0 or not self._step(steps):
                 return
-            if self._gate is not None:
-                steps = self._gate.steps_allowed(self.sim_time, self._pacing.dt, steps, time.monotonic())
-                if steps == 0:
-                    self._step_timer.cancel()
-                    return
+
+    def _free_steps(self) -> int:
+        """A free-running tick's steps: none before the start or ahead of the factor, fewer where lockstep holds
+        (and then the step timer stops until the inputs come)."""
+        steps = self._pacing.free_steps(self.sim_time, time.monotonic())
+        if steps and self._gate is not None:
+            steps = self._gate.steps_allowed(self.sim_time, self._pacing.dt, steps, time.monotonic())
+            if steps == 0:
+                self._step_timer.cancel()
+        return steps
+
+    def _step(self, steps: int) -> bool:
+        """Advance ``steps`` steps and publish /clock; whether stepping goes on (not diverged, duration not over)."""
+        if self._simulation.diverged is not None:
+            return False
         self._simulation.advance(steps)
         if self._simulation.diverged is not None:
             self.get_logger().error(f'state diverged at t = {self.sim_time:.3f} s ({self._simulation.diverged}): '
                                     'stepping and publishing stopped')
-            return
+            return False
         if self._clock_pub is not None:
             self._clock_pub.publish(self._clock_message.message(self._simulation.stamp_ns))
         if self._duration and self.sim_time >= self._duration:
             self.get_logger().info(f'reached the duration of {self._duration:g} s of sim time; stopping')
             request_stop()
+            return False
+        return True
 
     def _emit(self, topic: Topic, payload: bytes) -> None:
         self._topic_publishers[topic].publish(payload)
