@@ -78,13 +78,14 @@ def subscribe_to_every_topic(node: Node, on_clock: Callable[[Any], None]) -> Non
     """Subscribe ``node`` to /clock (``on_clock``) and to every sensor and state topic of sim_node, as a recorder is."""
     node.create_subscription(message('rosgraph_msgs/msg/Clock'), '/clock', on_clock,
                              qos_profile_sensor_data)  # /clock is best effort
+    # Each with sim_node's own QoS: a reliable reader of a best-effort topic would match nothing.
     for topic, typename in (('imu/data', 'sensor_msgs/msg/Imu'), ('imu/mag', 'sensor_msgs/msg/MagneticField'),
                             ('depth/pressure', 'sensor_msgs/msg/FluidPressure'),
+                            ('depth/pose', 'geometry_msgs/msg/PoseWithCovarianceStamped'),
                             ('altimeter/range', 'sensor_msgs/msg/Range')):
         node.create_subscription(message(typename), topic, lambda m: None, qos_profile_sensor_data)
     for topic, typename in (('odom', 'nav_msgs/msg/Odometry'), ('joint_states', 'sensor_msgs/msg/JointState'),
-                            ('/tf', 'tf2_msgs/msg/TFMessage'),
-                            ('depth/pose', 'geometry_msgs/msg/PoseWithCovarianceStamped')):
+                            ('/tf', 'tf2_msgs/msg/TFMessage')):
         node.create_subscription(message(typename), topic, lambda m: None, 10)
 
 
