@@ -133,14 +133,40 @@ def _leading_alignment(node: tuple[int, Any]) -> int:
     return _STRING_ALIGNMENT  # a sequence starts with its uint32 length
 
 
-class _Encoder:
-    """Writes ``encode`` for one type: chunks of bytes appended to ``out``, ``pos`` counted from the header's end."""
+class _Run:
+    """What the encoder and the decoder share: the code written so far, and the run of fixed-size fields
+    pending as one ``struct`` layout, its padding included."""
 
     def __init__(self, source: _Source, depth: int, at: _Alignment) -> None:
         self.src = source
         self.depth = depth
         self.at = at
         self.formats: list[str] = []
+
+    def flush(self) -> None:
+        raise NotImplementedError
+
+    def _dynamic_align(self, alignment: int) -> None:
+        """Code that aligns ``pos`` to ``alignment`` as it runs."""
+        raise NotImplementedError
+
+    def align(self, alignment: int) -> None:
+        """Pad to ``alignment``: inside the run where the position is known, else in code, after the run."""
+        pad = self.at.static_pad(alignment)
+        if pad is not None:
+            self.formats.append('x' * pad)
+            self.at.advance(pad)
+            return
+        self.flush()
+        self._dynamic_align(alignment)
+        self.at.aligned_to(alignment)
+
+
+class _Encoder(_Run):
+    """Writes ``encode`` for one type: chunks of bytes appended to ``out``, ``pos`` counted from the header's end."""
+
+    def __init__(self, source: _Source, depth: int, at: _Alignment) -> None:
+        super().__init__(source, depth, at)
         self.values: list[str] = []
 
     def flush(self) -> None:
@@ -155,19 +181,12 @@ class _Encoder:
         self.src.emit(self.depth, f'pos += {layout.size}')
         self.formats, self.values = [], []
 
-    def align(self, alignment: int) -> None:
-        pad = self.at.static_pad(alignment)
-        if pad is not None:
-            self.formats.append('x' * pad)
-            self.at.advance(pad)
-            return
-        self.flush()
+    def _dynamic_align(self, alignment: int) -> None:
         pad_name = self.src.name('pad')
         self.src.emit(self.depth, f'{pad_name} = -pos & {alignment - 1}')
         self.src.emit(self.depth, f'if {pad_name}:')
         self.src.emit(self.depth + 1, f'out.append(ZEROS[{pad_name}])')
         self.src.emit(self.depth + 1, f'pos += {pad_name}')
-        self.at.aligned_to(alignment)
 
     def primitive(self, expr: str, base: str) -> None:
         size = _size(base)
@@ -263,14 +282,11 @@ class _Encoder:
         return self.src.name('D', _WRITE_DTYPES[base])
 
 
-class _Decoder:
+class _Decoder(_Run):
     """Writes ``decode`` for one type: values read from ``data`` at ``pos``, counted from the buffer's start."""
 
     def __init__(self, source: _Source, depth: int, at: _Alignment) -> None:
-        self.src = source
-        self.depth = depth
-        self.at = at
-        self.formats: list[str] = []
+        super().__init__(source, depth, at)
         self.targets: list[str] = []
         # Messages built from the run's values, once it is read: a nested message does not end a run.
         self.constructions: list[str] = []
@@ -289,15 +305,8 @@ class _Decoder:
             self.src.emit(self.depth, line)
         self.formats, self.targets, self.constructions = [], [], []
 
-    def align(self, alignment: int) -> None:
-        pad = self.at.static_pad(alignment)
-        if pad is not None:
-            self.formats.append('x' * pad)
-            self.at.advance(pad)
-            return
-        self.flush()
+    def _dynamic_align(self, alignment: int) -> None:
         self.src.emit(self.depth, self._aligned(alignment))
-        self.at.aligned_to(alignment)
 
     @staticmethod
     def _aligned(alignment: int) -> str:
