@@ -493,9 +493,7 @@ class DrawingWorkers:
 
         """
         if not self._workers:
-            module = importlib.import_module(self._module)
-            for name, args in drawings:
-                getattr(module, name)(*args)
+            _draw(self._module, drawings)
             return
         count = len(self._workers)
         for k, (_, pipe) in enumerate(self._workers):
@@ -515,9 +513,14 @@ class DrawingWorkers:
 
 def _draw_sent(pipe: Any, module_name: str) -> None:
     """A drawing worker: import the module, then draw what arrives (None: nothing)."""
+    importlib.import_module(module_name)
+    _draw(module_name, pipe.recv() or ())
+
+
+def _draw(module_name: str, drawings: Sequence[Drawing]) -> None:
+    """Call each drawing's function of the module with its arguments."""
     module = importlib.import_module(module_name)
-    drawings = pipe.recv()
-    for name, args in drawings or ():
+    for name, args in drawings:
         getattr(module, name)(*args)
 
 

@@ -121,18 +121,6 @@ def _fields(typename: str) -> list[tuple[str, tuple[int, Any]]]:
     return list(typestore().fielddefs[typename][1])
 
 
-def _leading_alignment(node: tuple[int, Any]) -> int:
-    """The alignment the first byte of ``node`` needs (a message's is its first field's)."""
-    kind, detail = node
-    if kind == _NODE_BASE:
-        return _STRING_ALIGNMENT if detail[0] == 'string' else _size(detail[0])
-    if kind == _NODE_NAME:
-        return _leading_alignment(_fields(detail)[0][1])
-    if kind == _NODE_ARRAY:
-        return _leading_alignment(detail[0])
-    return _STRING_ALIGNMENT  # a sequence starts with its uint32 length
-
-
 class _Run:
     """What the encoder and the decoder share: the code written so far, and the run of fixed-size fields
     pending as one ``struct`` layout, its padding included."""
@@ -146,8 +134,8 @@ class _Run:
     def flush(self) -> None:
         raise NotImplementedError
 
-    def _dynamic_align(self, alignment: int) -> None:
-        """Code that aligns ``pos`` to ``alignment`` as it runs."""
+    def _dynamic_align(self, alignment: int, depth: int) -> None:
+        """Code at ``depth`` that aligns ``pos`` to ``alignment`` as it runs."""
         raise NotImplementedError
 
     def align(self, alignment: int) -> None:
@@ -158,7 +146,7 @@ class _Run:
             self.at.advance(pad)
             return
         self.flush()
-        self._dynamic_align(alignment)
+        self._dynamic_align(alignment, self.depth)
         self.at.aligned_to(alignment)
 
 
@@ -181,12 +169,12 @@ class _Encoder(_Run):
         self.src.emit(self.depth, f'pos += {layout.size}')
         self.formats, self.values = [], []
 
-    def _dynamic_align(self, alignment: int) -> None:
+    def _dynamic_align(self, alignment: int, depth: int) -> None:
         pad_name = self.src.name('pad')
-        self.src.emit(self.depth, f'{pad_name} = -pos & {alignment - 1}')
-        self.src.emit(self.depth, f'if {pad_name}:')
-        self.src.emit(self.depth + 1, f'out.append(ZEROS[{pad_name}])')
-        self.src.emit(self.depth + 1, f'pos += {pad_name}')
+        self.src.emit(depth, f'{pad_name} = -pos & {alignment - 1}')
+        self.src.emit(depth, f'if {pad_name}:')
+        self.src.emit(depth + 1, f'out.append(ZEROS[{pad_name}])')
+        self.src.emit(depth + 1, f'pos += {pad_name}')
 
     def primitive(self, expr: str, base: str) -> None:
         size = _size(base)
@@ -248,11 +236,8 @@ class _Encoder(_Run):
                 pad = self.at.static_pad(size)
                 self.flush()
                 if pad is None:
-                    pad_name = self.src.name('pad')
                     self.src.emit(self.depth, f'if len({array}):')
-                    self.src.emit(self.depth + 1, f'{pad_name} = -pos & {size - 1}')
-                    self.src.emit(self.depth + 1, f'out.append(ZEROS[{pad_name}])')
-                    self.src.emit(self.depth + 1, f'pos += {pad_name}')
+                    self._dynamic_align(size, self.depth + 1)
                 elif pad:
                     self.src.emit(self.depth, f'if len({array}):')
                     self.src.emit(self.depth + 1, f'out.append(ZEROS[{pad}])')
@@ -305,15 +290,12 @@ class _Decoder(_Run):
             self.src.emit(self.depth, line)
         self.formats, self.targets, self.constructions = [], [], []
 
-    def _dynamic_align(self, alignment: int) -> None:
-        self.src.emit(self.depth, self._aligned(alignment))
-
-    @staticmethod
-    def _aligned(alignment: int) -> str:
+    def _dynamic_align(self, alignment: int, depth: int) -> None:
         # Positions count from the buffer's start, 4 bytes before the payload CDR aligns to.
         if alignment == 8:
-            return 'pos = ((pos + 3) & -8) + 4'
-        return f'pos = (pos + {alignment - 1}) & -{alignment}'
+            self.src.emit(depth, 'pos = ((pos + 3) & -8) + 4')
+        else:
+            self.src.emit(depth, f'pos = (pos + {alignment - 1}) & -{alignment}')
 
     def primitive(self, base: str) -> str:
         size = _size(base)
@@ -380,7 +362,7 @@ class _Decoder(_Run):
                 pad = self.at.static_pad(size)
                 if pad is None:
                     self.src.emit(self.depth, f'if {count}:')
-                    self.src.emit(self.depth + 1, self._aligned(size))
+                    self._dynamic_align(size, self.depth + 1)
                 elif pad:
                     self.src.emit(self.depth, f'if {count}:')
                     self.src.emit(self.depth + 1, f'pos += {pad}')
