@@ -5,11 +5,15 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import pytest
 
+from shark_description.joints import FIN_JOINTS, TAIL_JOINTS, WEIGHT_JOINT
 from shark_description.parameters import SharkParameters
 from shark_description.urdf import default_urdf_file
+from shark_sim import servo
 from shark_sim.frames import R_enu_flu
 from shark_sim.joint_tree import JointTree, read_joints
+from shark_sim.model.vehicle import Vehicle
 from shark_sim.outputs import Clock, Odometry, SensorMessages
 from shark_sim.sensors import ImuSample, SensorSuite
 from shark_types import typestore
@@ -122,3 +126,44 @@ def test_joints_tf_odometry_clock() -> None:
         transforms=[_transform(j.parent, j.child, j.xyz, j.quaternion) for j in fixed]))
     assert Clock().message(NS) == _cdr(T['rosgraph_msgs/msg/Clock'](
         clock=T['builtin_interfaces/msg/Time'](sec=12, nanosec=345_678_901)))
+
+
+def _bank(rng: np.random.Generator) -> np.ndarray:
+    return rng.normal(size=(servo.N_BANK, servo.N_COLUMNS))
+
+
+def test_the_compiled_imu_output_is_the_sample_and_messages_of_the_python_path(params: SharkParameters) -> None:
+    rng = np.random.default_rng(8)
+    vehicle = Vehicle(params)
+    reference, compiled = SensorSuite(params, 5), SensorSuite(params, 5)
+    reference_messages, compiled_messages = SensorMessages(params, reference), SensorMessages(params, compiled)
+    for k in range(50):  # consecutive samples: the biases walk, and both suites draw the same stream
+        x = rng.normal(scale=0.3, size=12)
+        vehicle.place(x)
+        bank, weight = _bank(rng), float(rng.normal(scale=0.01))
+        ns = NS + k * 10_000_000
+        want = reference_messages.imu_numbers(ns, reference.imu_numbers(x, vehicle.nu_dot(bank, weight)))
+        assert compiled_messages.imu_of_state(ns, x, vehicle, bank, weight) == want, f'sample {k}'
+    np.testing.assert_array_equal(compiled.imu_noise[0], reference.imu_noise[0])
+
+
+def test_the_compiled_ground_truth_is_joint_states_odometry_and_tf_of_the_same_numbers() -> None:
+    rng = np.random.default_rng(9)
+    names = TAIL_JOINTS + FIN_JOINTS + (WEIGHT_JOINT,)
+    reference, compiled = JointTree(default_urdf_file(), names), JointTree(default_urdf_file(), names)
+    reference_odometry, compiled_odometry = Odometry(), Odometry()
+    for k in range(50):
+        x, bank, weight = rng.normal(size=12), _bank(rng), float(rng.normal(scale=0.01))
+        ns = int(rng.integers(0, 2**31 * 1_000_000_000))
+        positions = np.append(bank[:, servo.S_ANGLE], weight)
+        rates = np.append(bank[:, servo.S_RATE], 0.0)
+        numbers = reference_odometry.numbers(x)
+        want = (reference.joint_states(ns, positions, rates), reference_odometry.message(ns, numbers),
+                reference.tf(ns, numbers[0:7], positions))
+        assert compiled.ground_truth(ns, x, bank, weight, compiled_odometry) == want, f'sample {k}'
+
+
+def test_the_compiled_ground_truth_needs_the_banks_joints_and_the_weights() -> None:
+    tree = JointTree(default_urdf_file(), TAIL_JOINTS)
+    with pytest.raises(ValueError, match='3 joint names for 5 servos and the weight'):
+        tree.ground_truth(NS, np.zeros(12), servo.at_rest(servo.N_BANK), 0.0, Odometry())

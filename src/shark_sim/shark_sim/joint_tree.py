@@ -16,8 +16,17 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from shark_sim.frames import axis_angle_quaternion, quaternion_from_matrix, quaternion_multiply, rpy_matrix
+from shark_sim.fill import stamp_into, write_into
+from shark_sim.frames import (
+    axis_angle_quaternion,
+    odometry_numbers,
+    quaternion_from_matrix,
+    quaternion_multiply,
+    rpy_matrix,
+)
 from shark_sim.jit import cached_njit
+from shark_sim.outputs import Odometry, compiled_writes
+from shark_sim.servo import S_ANGLE, S_RATE
 from shark_types import typestore
 from shark_types.wire import Template
 
@@ -87,6 +96,36 @@ def _moving_transforms(values: FloatArray, base: FloatArray, angles: FloatArray,
             origins[k], axis_angle_quaternion(axes[k], angles[revolute_index[k]]))
 
 
+@cached_njit(nogil=True, error_model='numpy')
+def _ground_truth(x: FloatArray, bank: FloatArray, x_w: float, ns: int, odom_values: FloatArray,
+                  odom_index: NDArray[np.intp], odom_words: NDArray[np.int32], odom_slots: NDArray[np.intp],
+                  state_values: FloatArray, state_index: NDArray[np.intp], state_words: NDArray[np.int32],
+                  state_slots: NDArray[np.intp], tf_values: FloatArray, tf_index: NDArray[np.intp],
+                  tf_words: NDArray[np.int32], tf_slots: NDArray[np.intp], numbers: FloatArray, angles: FloatArray,
+                  revolute_slots: NDArray[np.intp], revolute_index: NDArray[np.intp], origins: FloatArray,
+                  axes: FloatArray, prismatic_slots: NDArray[np.intp], prismatic_index: NDArray[np.intp],
+                  origin_xyz: FloatArray, directions: FloatArray) -> None:
+    """Odometry of state ``x``, joint_states of the servo ``bank`` (angles, rates) and the weight at ``x_w`` (m,
+    its rate reported 0), and /tf along them, written into their messages stamped ``ns``: what
+    :meth:`shark_sim.outputs.Odometry.message`, :meth:`JointTree.joint_states` and :meth:`JointTree.tf` write."""
+    odometry = odometry_numbers(x)
+    write_into(odom_values, odom_index, odometry, 0)
+    joints = bank.shape[0]
+    for k in range(joints):
+        angles[k] = bank[k, S_ANGLE]
+        state_values[state_index[k]] = bank[k, S_ANGLE]
+        state_values[state_index[joints + 1 + k]] = bank[k, S_RATE]
+    angles[joints] = x_w
+    state_values[state_index[joints]] = x_w
+    state_values[state_index[2 * joints + 1]] = 0.0
+    _moving_transforms(numbers, odometry, angles, revolute_slots, revolute_index, origins, axes, prismatic_slots,
+                       prismatic_index, origin_xyz, directions)
+    write_into(tf_values, tf_index, numbers, 0)
+    stamp_into(odom_words, odom_slots, ns)
+    stamp_into(state_words, state_slots, ns)
+    stamp_into(tf_words, tf_slots, ns)
+
+
 def _transforms(count: int) -> list[str]:
     return [f'transforms[{i}]' for i in range(count)]
 
@@ -135,6 +174,11 @@ class JointTree:
         self._prismatic_directions = np.array([j.rotation @ j.axis for _, j in prismatic],
                                               dtype=np.float64).reshape(-1, 3)
         self._angles = np.zeros(len(names) + 1)
+        self._ground_truth_writes = (
+            *compiled_writes(self._states, self._state_values), *compiled_writes(self._tf, self._tf_values),
+            self._tf_numbers, self._angles, self._revolute_slots, self._revolute_index, self._revolute_origins,
+            self._revolute_axes, self._prismatic_slots, self._prismatic_index, self._prismatic_xyz,
+            self._prismatic_directions)
 
     @staticmethod
     def _tf_template(frames: list[tuple[str, str]]) -> Template:
@@ -157,6 +201,18 @@ class JointTree:
         self._tf.stamp(ns)
         self._tf_values(self._tf_numbers)
         return self._tf.payload()
+
+    def ground_truth(self, ns: int, x: FloatArray, bank: FloatArray, x_w: float,
+                     odometry: Odometry) -> tuple[bytes, bytes, bytes]:
+        """joint_states, Odometry and /tf at ``ns`` of the state ``x`` (12,), the servo ``bank``'s angles and
+        rates and the weight at ``x_w`` (m), in one compiled call: :meth:`joint_states`,
+        :meth:`shark_sim.outputs.Odometry.message` and :meth:`tf` of the same numbers, bit for bit. The tree's
+        names must be the bank's joints in its order, then the weight's (its rate reported 0)."""
+        if len(self._index) != bank.shape[0] + 1:
+            msg = f'ground_truth: {len(self._index)} joint names for {bank.shape[0]} servos and the weight'
+            raise ValueError(msg)
+        _ground_truth(x, bank, x_w, ns, *odometry.compiled_writes, *self._ground_truth_writes)
+        return self._states.payload(), odometry.payload(), self._tf.payload()
 
     def tf_static(self, ns: int) -> bytes:
         """/tf_static: every fixed joint's origin."""

@@ -13,9 +13,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from shark_description.parameters import SharkParameters
+from shark_sim.fill import stamp_into, write_into
 from shark_sim.frames import odometry_numbers
-from shark_sim.sensors import IMU_FIELD, IMU_FORCE, IMU_ORIENTATION, IMU_RATE, ImuSample, SensorSuite
-from shark_types.wire import Template
+from shark_sim.jit import cached_njit
+from shark_sim.model.vehicle import Vehicle, bank_nu_dot
+from shark_sim.sensors import IMU_FIELD, IMU_FORCE, IMU_ORIENTATION, IMU_RATE, ImuSample, SensorSuite, imu_walked
+from shark_types.wire import Template, Writer
 
 FloatArray = NDArray[np.float64]
 ULTRASOUND = 0  # sensor_msgs/Range radiation_type
@@ -26,10 +29,32 @@ def _paths(prefix: str, names: tuple[str, ...]) -> list[str]:
     return [f'{prefix}.{n}' for n in names]
 
 
+def compiled_writes(template: Template, writer: Writer) -> tuple[np.ndarray, ...]:
+    """What a compiled call stores a message through: the writer's target and index, the stamps' words and slots."""
+    return (writer.target, writer.index, *template.stamp_words())
+
+
+@cached_njit(nogil=True, error_model='numpy')
+def _imu_messages(x: FloatArray, prm: FloatArray, mask: FloatArray, bank: FloatArray, x_w: float, z: FloatArray,
+                  bias: FloatArray, constants: FloatArray, ns: int,
+                  imu_values: FloatArray, imu_index: np.ndarray, imu_words: np.ndarray, imu_slots: np.ndarray,
+                  mag_values: FloatArray, mag_index: np.ndarray, mag_words: np.ndarray, mag_slots: np.ndarray) -> None:
+    """One IMU sample of state ``x`` on the servo ``bank`` and the weight at ``x_w`` (m), into the Imu and
+    MagneticField messages stamped ``ns``: the body accelerations, the sample from the draws ``z`` (the biases
+    walked in place), the messages' numbers and stamps, in one call. The numbers are
+    :meth:`shark_sim.sensors.SensorSuite.imu_numbers`' of :meth:`Vehicle.nu_dot`, bit for bit."""
+    numbers = imu_walked(x, bank_nu_dot(x, prm, mask, bank, x_w), z, bias, constants)
+    write_into(imu_values, imu_index, numbers, IMU_ORIENTATION.start)
+    write_into(mag_values, mag_index, numbers, IMU_FIELD.start)
+    stamp_into(imu_words, imu_slots, ns)
+    stamp_into(mag_words, mag_slots, ns)
+
+
 class SensorMessages:
     """The sensor topics' messages, stamped at measurement."""
 
     def __init__(self, params: SharkParameters, sensors: SensorSuite) -> None:
+        self._sensors = sensors
         orientation, rate, force, field = sensors.imu_variances()
         diagonal = np.eye(3).ravel()
         self._imu = Template('sensor_msgs/msg/Imu', {
@@ -43,6 +68,8 @@ class SensorMessages:
         self._mag = Template('sensor_msgs/msg/MagneticField', {
             'header.frame_id': 'imu_link', 'magnetic_field_covariance': diagonal * field})
         self._mag_values = self._mag.writer(_paths('magnetic_field', _XYZ))
+        self._imu_writes = (*compiled_writes(self._imu, self._imu_values),
+                            *compiled_writes(self._mag, self._mag_values))
         self._pressure = Template('sensor_msgs/msg/FluidPressure', {
             'header.frame_id': 'depth_link', 'variance': sensors.pressure_variance()})
         self._pressure_value = self._pressure.writer(['fluid_pressure'])
@@ -73,6 +100,16 @@ class SensorMessages:
         self._mag_values(numbers[IMU_FIELD])
         return self._imu.payload(), self._mag.payload()
 
+    def imu_of_state(self, ns: int, x: FloatArray, vehicle: Vehicle, bank: FloatArray,
+                     x_w: float) -> tuple[bytes, bytes]:
+        """Imu and MagneticField of the IMU sampled at ``ns`` from state ``x`` (the vehicle's), its accelerations
+        on the servo ``bank`` with the weight at ``x_w`` (m): :meth:`imu_numbers` of the sensor suite's sample,
+        in one compiled call (the simulator's at 100 Hz)."""
+        prm, mask = vehicle.packed
+        bias, constants = self._sensors.imu_noise
+        _imu_messages(x, prm, mask, bank, x_w, self._sensors.imu_draws(), bias, constants, ns, *self._imu_writes)
+        return self._imu.payload(), self._mag.payload()
+
     def depth(self, ns: int, pressure: float, depth: float) -> tuple[bytes, bytes]:
         """FluidPressure, and the depth derived from it as an ENU pose (z up)."""
         self._pressure.stamp(ns)
@@ -95,6 +132,9 @@ class Odometry:
         self._odom = Template('nav_msgs/msg/Odometry', {'header.frame_id': 'odom', 'child_frame_id': 'base_link'})
         self._values = self._odom.writer([*_paths('pose.pose.position', _XYZ), *_paths('pose.pose.orientation', _XYZW),
                                           *_paths('twist.twist.linear', _XYZ), *_paths('twist.twist.angular', _XYZ)])
+        # For a compiled call that writes the message itself (shark_sim.joint_tree.JointTree.ground_truth):
+        # the numbers' target and index, then the stamp's words and slots.
+        self.compiled_writes = compiled_writes(self._odom, self._values)
 
     @staticmethod
     def numbers(x: FloatArray) -> FloatArray:
@@ -106,6 +146,10 @@ class Odometry:
         """Odometry of the state whose :meth:`numbers` these are."""
         self._odom.stamp(ns)
         self._values(numbers)
+        return self._odom.payload()
+
+    def payload(self) -> bytes:
+        """The message as the last write left it: :meth:`message`'s, or a compiled call's (:attr:`compiled_writes`)."""
         return self._odom.payload()
 
 

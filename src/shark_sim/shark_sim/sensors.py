@@ -99,6 +99,16 @@ def _imu_sample(x: FloatArray, nu_dot: FloatArray, z: FloatArray, bias: FloatArr
     return out
 
 
+@cached_njit(nogil=True, error_model='numpy')
+def imu_walked(x: FloatArray, nu_dot: FloatArray, z: FloatArray, bias: FloatArray, c: FloatArray) -> FloatArray:
+    """:func:`_imu_sample`'s numbers (13,) from the draws ``z`` (18,), the biases ``bias`` (6,) walked in place:
+    one IMU sample as :meth:`SensorSuite.imu_numbers` takes it, for compiled callers too."""
+    out = _imu_sample(x, nu_dot, z, bias, c)
+    for k in range(_IMU_BIAS.stop - _IMU_BIAS.start):
+        bias[k] = out[_IMU_BIAS.start + k]
+    return out[:_IMU_BIAS.start]
+
+
 class SensorSuite:
     """All three sensors of one robot, driven by one seeded generator."""
 
@@ -127,11 +137,18 @@ class SensorSuite:
     def imu_numbers(self, x: FloatArray, nu_dot: FloatArray) -> FloatArray:
         """:meth:`imu`'s sample as its numbers (13,), laid out as :data:`IMU_ORIENTATION`, :data:`IMU_RATE`,
         :data:`IMU_FORCE` and :data:`IMU_FIELD` say: what the simulator's messages take, with no sample object."""
-        # The sample's 18 normal draws in one call, in the order the model uses them: the two bias walks,
-        # then the accelerometer, gyroscope, magnetometer and orientation noise (three axes each).
-        out = _imu_sample(x, nu_dot, self._rng.standard_normal(18), self._imu_bias, self._imu_constants)
-        self._imu_bias = out[_IMU_BIAS]
-        return out[:_IMU_BIAS.start]
+        return imu_walked(x, nu_dot, self.imu_draws(), self._imu_bias, self._imu_constants)
+
+    def imu_draws(self) -> FloatArray:
+        """One IMU sample's 18 standard normal draws, in the order the model uses them: the two bias walks, then
+        the accelerometer, gyroscope, magnetometer and orientation noise (three axes each)."""
+        return self._rng.standard_normal(18)
+
+    @property
+    def imu_noise(self) -> tuple[FloatArray, FloatArray]:
+        """The IMU's biases (6,), FRD (m/s^2, then rad/s), which each sample walks in place, and the constants
+        (15,) of its noise, resolution and range: with :meth:`imu_draws`, what :func:`imu_walked` takes."""
+        return self._imu_bias, self._imu_constants
 
     def imu_variances(self) -> tuple[float, float, float, float]:
         """Per-axis variances of orientation (rad^2), rate, specific force and field: the noise drawn above."""

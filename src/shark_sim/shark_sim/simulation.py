@@ -172,9 +172,6 @@ class Simulation:
         self._sensor_messages = SensorMessages(params, self._sensors)
         self._joint_tree = JointTree(default_urdf_file(), TAIL_JOINTS + FIN_JOINTS + (WEIGHT_JOINT,))
         self._odometry = Odometry()
-        # The joints' positions and rates in joint_states' order, the servos' then the weight's (rate 0).
-        self._joint_positions = np.zeros(servo.N_BANK + 1)
-        self._joint_rates = np.zeros(servo.N_BANK + 1)
         # Held items are one sample's messages together: one release time to work out and queue, not one each.
         self._schedule: OutputSchedule[_Output, tuple[tuple[Topic, bytes], ...]] = OutputSchedule(self._dt)
         for output, rate in ((_Output.CONTACT, CONTACT_RATE), (_Output.IMU, params.imu.rate),
@@ -185,13 +182,13 @@ class Simulation:
             self._schedule.add(output, 1.0 / rate)
         # Compile (or load) every kernel the outputs use now, on throwaway copies: inside the first chunk a
         # compile would stall the node's first callback for seconds (and a signal with it).
-        Vehicle(params, state=state).advance(servo.at_rest(servo.N_BANK), self._servo_limits, 0.0, self._dt, 1)
-        self._vehicle.nu_dot(servo.at_rest(servo.N_BANK), 0.0)
+        spare = Vehicle(params, state=state)
+        spare.advance(servo.at_rest(servo.N_BANK), self._servo_limits, 0.0, self._dt, 1)
         TailLoad(params, params.tail.link_length, self._tail_load.frame).shaft_power(np.zeros(3))
-        SensorSuite(params, config.seed).imu(state, np.zeros(6))
-        odometry = self._odometry.numbers(state)
-        JointTree(default_urdf_file(), TAIL_JOINTS + FIN_JOINTS + (WEIGHT_JOINT,)).tf(
-            0, odometry[0:7], np.zeros(servo.N_BANK + 1))
+        SensorMessages(params, SensorSuite(params, config.seed)).imu_of_state(0, state, spare,
+                                                                              servo.at_rest(servo.N_BANK), 0.0)
+        JointTree(default_urdf_file(), TAIL_JOINTS + FIN_JOINTS + (WEIGHT_JOINT,)).ground_truth(
+            0, state, servo.at_rest(servo.N_BANK), 0.0, Odometry())
 
     @property
     def steps(self) -> int:
@@ -364,8 +361,7 @@ class Simulation:
         if output is _Output.CONTACT:
             return self._contact(x)
         if output is _Output.IMU:
-            numbers = self._sensors.imu_numbers(x, self._vehicle.nu_dot(self._servos, self._weight))
-            imu, mag = self._sensor_messages.imu_numbers(stamp, numbers)
+            imu, mag = self._sensor_messages.imu_of_state(stamp, x, self._vehicle, self._servos, self._weight)
             self._hold(self._params.imu.latency, (Topic.IMU, imu), (Topic.MAGNETIC_FIELD, mag))
         elif output is _Output.DEPTH:
             pressure = self._sensors.pressure(x)
@@ -381,14 +377,11 @@ class Simulation:
         elif output is _Output.FIRMWARE:
             self._firmware_frame()
         else:
-            positions, rates = self._joint_positions, self._joint_rates
-            positions[:-1] = self._servos[:, servo.S_ANGLE]
-            positions[-1] = self._weight
-            rates[:-1] = self._servos[:, servo.S_RATE]
-            self._send(Topic.JOINT_STATES, self._joint_tree.joint_states(stamp, positions, rates))
-            odometry = self._odometry.numbers(x)
-            self._send(Topic.ODOMETRY, self._odometry.message(stamp, odometry))
-            self._send(Topic.TF, self._joint_tree.tf(stamp, odometry[0:7], positions))
+            states, odometry, tf = self._joint_tree.ground_truth(stamp, x, self._servos, self._weight,
+                                                                 self._odometry)
+            self._send(Topic.JOINT_STATES, states)
+            self._send(Topic.ODOMETRY, odometry)
+            self._send(Topic.TF, tf)
         return x
 
     def _hold(self, latency: float, *messages: tuple[Topic, bytes]) -> None:

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from shark_types import typestore
 from shark_types.layout import DTYPES, layout
@@ -30,7 +31,14 @@ class Writer:
     CDR aligns every number to its own size, so the fields of one dtype sit on one grid
     of that size: the writer holds a view of the message in that dtype on the grid and
     the fields' places in it, and a write is one indexed store (storing the bytes one by
-    one took 2.4 us for ten doubles, this 0.4 us).
+    one took 2.4 us for ten doubles, this 0.4 us). Compiled code writes the same way:
+    ``target[index[k]] = value k`` (:attr:`target`, :attr:`index`).
+
+    Attributes:
+        target: The message's bytes viewed as numbers of the writer's dtype, on its grid.
+        index: Where each field (or sequence element) is in ``target``, in the writer's order.
+        count: How many numbers a write takes.
+
     """
 
     def __init__(self, buffer: bytearray, offsets: Sequence[int], dtype: str) -> None:
@@ -42,15 +50,15 @@ class Writer:
         if np.any(at % size != phase):
             msg = f'fields at offsets {at.tolist()} are not aligned alike for {size}-byte numbers (not CDR)'
             raise ValueError(msg)
-        self._target = np.frombuffer(buffer, dtype=self._dtype, offset=phase, count=(len(buffer) - phase) // size)
-        self._index = (at - phase) // size
+        self.target = np.frombuffer(buffer, dtype=self._dtype, offset=phase, count=(len(buffer) - phase) // size)
+        self.index = (at - phase) // size
 
     def __call__(self, values: Any) -> None:
         """Store ``values`` (count numbers, converted to the fields' type) into the message."""
         if len(values) != self.count:
             msg = f'{self.count} values expected, got {len(values)}'
             raise ValueError(msg)
-        self._target[self._index] = values
+        self.target[self.index] = values
 
 
 class Template:
@@ -101,6 +109,12 @@ class Template:
         sec, nanosec = divmod(ns, _NS)
         for offset in self._stamp_offsets:  # every message has one or a few: packed directly, no arrays
             _TIME.pack_into(self._buffer, offset, sec, nanosec)
+
+    def stamp_words(self) -> tuple[NDArray[np.int32], NDArray[np.intp]]:
+        """The message's bytes as 32-bit words, and the word of each stamp's ``sec`` (its ``nanosec`` the next):
+        what compiled code sets a stamp through, as :meth:`stamp` does."""
+        words = np.frombuffer(self._buffer, dtype='<i4', count=len(self._buffer) // 4)
+        return words, np.array(self._stamp_offsets, dtype=np.intp) // 4
 
     def payload(self) -> bytes:
         """The message as it stands, CDR bytes to publish."""

@@ -189,6 +189,12 @@ class Vehicle:
         """A copy of [eta, nu] (12,): NED position (m), Euler angles (rad), body velocities."""
         return self._x.copy()
 
+    @property
+    def packed(self) -> tuple[FloatArray, FloatArray]:
+        """The kernels' parameter vector (N_PARAMS,) and DOF mask (6,), for compiled callers of :func:`bank_nu_dot`;
+        not to be written."""
+        return self._prm, self._mask
+
     def place(self, state: FloatArray) -> None:
         """Put the vehicle at ``state`` (12,): the simulator's correction after a contact with the seabed."""
         x = np.array(state, dtype=np.float64)
