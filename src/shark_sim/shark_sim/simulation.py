@@ -180,6 +180,12 @@ class Simulation:
                              (_Output.GROUND_TRUTH, config.joint_state_rate), (_Output.BATTERY, BATTERY_RATE),
                              (_Output.FIRMWARE, params.joint_servo.update_rate)):
             self._schedule.add(output, 1.0 / rate)
+        # Each output's sample of the state at its ROS time stamp (ns); each returns the state the step's later
+        # outputs see (the seabed's contact moves it).
+        self._samplers: dict[_Output, Callable[[FloatArray, int], FloatArray]] = {
+            _Output.CONTACT: self._contact, _Output.IMU: self._sample_imu, _Output.DEPTH: self._sample_depth,
+            _Output.ALTITUDE: self._sample_altitude, _Output.GROUND_TRUTH: self._sample_ground_truth,
+            _Output.BATTERY: self._sample_battery, _Output.FIRMWARE: self._firmware_frame}
         # Compile (or load) every kernel the outputs use now, on throwaway copies: inside the first chunk a
         # compile would stall the node's first callback for seconds (and a signal with it).
         spare = Vehicle(params, state=state)
@@ -289,8 +295,9 @@ class Simulation:
         outbox = self._outbox
         time = self.sim_time
         stamp = self._ros_time(time)
+        samplers = self._samplers
         for output in self._schedule.due(time):
-            x = self._sample(output, x, stamp)
+            x = samplers[output](x, stamp)
         for messages in self._schedule.released(time):
             outbox += messages
         if outbox:
@@ -305,7 +312,7 @@ class Simulation:
         """Queue a message of this step, to go out with the step's others (:meth:`_publish_due`)."""
         self._outbox.append((topic, payload))
 
-    def _contact(self, x: FloatArray) -> FloatArray:
+    def _contact(self, x: FloatArray, _stamp: int) -> FloatArray:
         """Keep the hull out of the seabed; a new collision is said once and counted. The corrected state."""
         corrected, contact = resolve(x, self._hull, self.seabed, self._hull_reach)
         if contact is None:
@@ -319,7 +326,7 @@ class Simulation:
             self._send(Topic.COLLISIONS, count_message(self.contacts.collisions))
         return corrected
 
-    def _firmware_frame(self) -> None:
+    def _firmware_frame(self, x: FloatArray, _stamp: int) -> FloatArray:
         """The firmware's servo frame: the battery's drain over it, setpoints that stopped, and while a failsafe
         holds, the drive's gait, fins and weight to the actuators."""
         frame = self._tail_load.frame
@@ -331,12 +338,12 @@ class Simulation:
                 self._stale.add(group)
                 self._notify(f'{group}/setpoint: none since t = {arrival:.3f} s; the servos hold where the last '
                              'one took them')
-        if self._drive is None:
-            return
-        position, velocity = self._drive.tail(self.monitor.mode, frame)
-        self._servos = servo.with_setpoint(self._servos, servo.TAIL, position, velocity)
-        self._servos = servo.with_setpoint(self._servos, servo.FINS, self._drive.fins, np.zeros(2))
-        self._weight, self._weight_moving = self._drive.weight(frame)
+        if self._drive is not None:
+            position, velocity = self._drive.tail(self.monitor.mode, frame)
+            self._servos = servo.with_setpoint(self._servos, servo.TAIL, position, velocity)
+            self._servos = servo.with_setpoint(self._servos, servo.FINS, self._drive.fins, np.zeros(2))
+            self._weight, self._weight_moving = self._drive.weight(frame)
+        return x
 
     def _check_failsafe(self) -> None:
         """The firmware's checks on each depth reading: command watchdog, depth limit, battery."""
@@ -355,33 +362,33 @@ class Simulation:
         """``steps`` steps of servos and vehicle, in one compiled call; the steps taken (fewer on divergence)."""
         return self._vehicle.advance(self._servos, self._servo_limits, self._weight, self._dt, steps)
 
-    def _sample(self, output: _Output, x: FloatArray, stamp: int) -> FloatArray:
-        """Take the output's sample of state ``x`` now, at ROS time ``stamp`` (ns); the state the step's later
-        outputs see (a contact moves it)."""
-        if output is _Output.CONTACT:
-            return self._contact(x)
-        if output is _Output.IMU:
-            imu, mag = self._sensor_messages.imu_of_state(stamp, x, self._vehicle, self._servos, self._weight)
-            self._hold(self._params.imu.latency, (Topic.IMU, imu), (Topic.MAGNETIC_FIELD, mag))
-        elif output is _Output.DEPTH:
-            pressure = self._sensors.pressure(x)
-            self._depth_reading = self._sensors.depth_from_pressure(pressure)
-            fluid, pose = self._sensor_messages.depth(stamp, pressure, self._depth_reading)
-            self._hold(self._params.depth_sensor.latency, (Topic.FLUID_PRESSURE, fluid), (Topic.DEPTH, pose))
-            self._check_failsafe()
-        elif output is _Output.ALTITUDE:
-            echo = self._sensor_messages.range(stamp, self._sensors.altitude(x, self._echo_seabed))
-            self._hold(self._params.altimeter.latency, (Topic.RANGE, echo))
-        elif output is _Output.BATTERY:
-            self._send(Topic.BATTERY, self._battery_message.message(stamp, self.pack.reading()))
-        elif output is _Output.FIRMWARE:
-            self._firmware_frame()
-        else:
-            states, odometry, tf = self._joint_tree.ground_truth(stamp, x, self._servos, self._weight,
-                                                                 self._odometry)
-            self._send(Topic.JOINT_STATES, states)
-            self._send(Topic.ODOMETRY, odometry)
-            self._send(Topic.TF, tf)
+    def _sample_imu(self, x: FloatArray, stamp: int) -> FloatArray:
+        imu, mag = self._sensor_messages.imu_of_state(stamp, x, self._vehicle, self._servos, self._weight)
+        self._hold(self._params.imu.latency, (Topic.IMU, imu), (Topic.MAGNETIC_FIELD, mag))
+        return x
+
+    def _sample_depth(self, x: FloatArray, stamp: int) -> FloatArray:
+        pressure = self._sensors.pressure(x)
+        self._depth_reading = self._sensors.depth_from_pressure(pressure)
+        fluid, pose = self._sensor_messages.depth(stamp, pressure, self._depth_reading)
+        self._hold(self._params.depth_sensor.latency, (Topic.FLUID_PRESSURE, fluid), (Topic.DEPTH, pose))
+        self._check_failsafe()
+        return x
+
+    def _sample_altitude(self, x: FloatArray, stamp: int) -> FloatArray:
+        echo = self._sensor_messages.range(stamp, self._sensors.altitude(x, self._echo_seabed))
+        self._hold(self._params.altimeter.latency, (Topic.RANGE, echo))
+        return x
+
+    def _sample_ground_truth(self, x: FloatArray, stamp: int) -> FloatArray:
+        states, odometry, tf = self._joint_tree.ground_truth(stamp, x, self._servos, self._weight, self._odometry)
+        self._send(Topic.JOINT_STATES, states)
+        self._send(Topic.ODOMETRY, odometry)
+        self._send(Topic.TF, tf)
+        return x
+
+    def _sample_battery(self, x: FloatArray, stamp: int) -> FloatArray:
+        self._send(Topic.BATTERY, self._battery_message.message(stamp, self.pack.reading()))
         return x
 
     def _hold(self, latency: float, *messages: tuple[Topic, bytes]) -> None:
