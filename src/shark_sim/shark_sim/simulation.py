@@ -3,9 +3,11 @@
 The ROS-free heart of sim_node. :class:`Simulation` owns the vehicle, the servo
 bank, the movable weight, the sensor suite and the output schedule; between two
 events (an output due, a sample's latency over) it advances the model in one
-compiled chunk, so the node's 1 kHz physics costs no Python per step. Each
-output goes to the ``emit`` callback as (:class:`Topic`, payload bytes), in ROS
-frames, stamped at measurement, released after its part's latency.
+compiled chunk, so the node's 1 kHz physics costs no Python per step. The most
+frequent outputs (the IMU at 100 Hz, the ground truth at 50 Hz) make their numbers
+and their messages' bytes in one compiled call each. Each output goes to the
+``emit`` callback as (:class:`Topic`, payload bytes), in ROS frames, stamped at
+measurement, released after its part's latency.
 
 After each chunk the hull is kept out of the seabed (:mod:`shark_sim.contact`), the
 battery is drained by that chunk's loads (:mod:`shark_sim.battery`), and setpoints
@@ -183,7 +185,7 @@ class Simulation:
         # Each output's sample of the state at its ROS time stamp (ns); each returns the state the step's later
         # outputs see (the seabed's contact moves it).
         self._samplers: dict[_Output, Callable[[FloatArray, int], FloatArray]] = {
-            _Output.CONTACT: self._contact, _Output.IMU: self._sample_imu, _Output.DEPTH: self._sample_depth,
+            _Output.CONTACT: self._sample_contact, _Output.IMU: self._sample_imu, _Output.DEPTH: self._sample_depth,
             _Output.ALTITUDE: self._sample_altitude, _Output.GROUND_TRUTH: self._sample_ground_truth,
             _Output.BATTERY: self._sample_battery, _Output.FIRMWARE: self._firmware_frame}
         # Compile (or load) every kernel the outputs use now, on throwaway copies: inside the first chunk a
@@ -312,7 +314,7 @@ class Simulation:
         """Queue a message of this step, to go out with the step's others (:meth:`_publish_due`)."""
         self._outbox.append((topic, payload))
 
-    def _contact(self, x: FloatArray, _stamp: int) -> FloatArray:
+    def _sample_contact(self, x: FloatArray, _stamp: int) -> FloatArray:
         """Keep the hull out of the seabed; a new collision is said once and counted. The corrected state."""
         corrected, contact = resolve(x, self._hull, self.seabed, self._hull_reach)
         if contact is None:
