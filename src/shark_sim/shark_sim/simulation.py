@@ -64,17 +64,9 @@ class Topic(Enum):
     FAILSAFE = 'failsafe'
     COLLISIONS = 'collisions'
 
-
-class _Output(Enum):
-    """The scheduled outputs, each on its own rate; one output may make several topics' messages."""
-
-    IMU = 'imu'
-    DEPTH = 'depth'
-    ALTITUDE = 'altitude'
-    GROUND_TRUTH = 'ground_truth'  # joint_states, odometry and tf
-    BATTERY = 'battery'
-    FIRMWARE = 'firmware'  # the firmware's servo frame: battery drain, the failsafe's drive
-    CONTACT = 'contact'  # the hull against the seabed, before the step's samples see the state
+    # Members are singletons compared by identity: hashed by identity in C, as a key of the transport's table of
+    # publishers on every message (Enum's own __hash__ is Python code, a fifth of a microsecond a lookup).
+    __hash__ = object.__hash__
 
 
 BATTERY_RATE = 1.0  # Hz of sensor_msgs/BatteryState, a fuel gauge's usual report
@@ -116,6 +108,7 @@ class SimulationConfig:
 
 Emit = Callable[[Topic, bytes], None]
 Notify = Callable[[str], None]
+Sampler = Callable[[FloatArray, int], FloatArray]
 _GROUPS = {'tail': servo.TAIL, 'fins': servo.FINS}
 
 
@@ -175,19 +168,18 @@ class Simulation:
         self._joint_tree = JointTree(default_urdf_file(), TAIL_JOINTS + FIN_JOINTS + (WEIGHT_JOINT,))
         self._odometry = Odometry()
         # Held items are one sample's messages together: one release time to work out and queue, not one each.
-        self._schedule: OutputSchedule[_Output, tuple[tuple[Topic, bytes], ...]] = OutputSchedule(self._dt)
-        for output, rate in ((_Output.CONTACT, CONTACT_RATE), (_Output.IMU, params.imu.rate),
-                             (_Output.DEPTH, params.depth_sensor.rate),
-                             (_Output.ALTITUDE, params.altimeter.rate),
-                             (_Output.GROUND_TRUTH, config.joint_state_rate), (_Output.BATTERY, BATTERY_RATE),
-                             (_Output.FIRMWARE, params.joint_servo.update_rate)):
-            self._schedule.add(output, 1.0 / rate)
-        # Each output's sample of the state at its ROS time stamp (ns); each returns the state the step's later
-        # outputs see (the seabed's contact moves it).
-        self._samplers: dict[_Output, Callable[[FloatArray, int], FloatArray]] = {
-            _Output.CONTACT: self._sample_contact, _Output.IMU: self._sample_imu, _Output.DEPTH: self._sample_depth,
-            _Output.ALTITUDE: self._sample_altitude, _Output.GROUND_TRUTH: self._sample_ground_truth,
-            _Output.BATTERY: self._sample_battery, _Output.FIRMWARE: self._firmware_frame}
+        # The scheduled outputs are their samplers, in the order they run at one step: each takes the state and
+        # the ROS time stamp (ns), and returns the state the step's later outputs see (the seabed's contact, which
+        # comes first, moves it). The ground truth is joint_states, odometry and tf; the firmware's servo frame is
+        # the battery's drain and the failsafe's drive.
+        self._schedule: OutputSchedule[Sampler, tuple[tuple[Topic, bytes], ...]] = OutputSchedule(self._dt)
+        for sampler, rate in ((self._sample_contact, CONTACT_RATE), (self._sample_imu, params.imu.rate),
+                              (self._sample_depth, params.depth_sensor.rate),
+                              (self._sample_altitude, params.altimeter.rate),
+                              (self._sample_ground_truth, config.joint_state_rate),
+                              (self._sample_battery, BATTERY_RATE),
+                              (self._firmware_frame, params.joint_servo.update_rate)):
+            self._schedule.add(sampler, 1.0 / rate)
         # Compile (or load) every kernel the outputs use now, on throwaway copies: inside the first chunk a
         # compile would stall the node's first callback for seconds (and a signal with it).
         spare = Vehicle(params, state=state)
@@ -297,9 +289,8 @@ class Simulation:
         outbox = self._outbox
         time = self.sim_time
         stamp = self._ros_time(time)
-        samplers = self._samplers
-        for output in self._schedule.due(time):
-            x = samplers[output](x, stamp)
+        for sample in self._schedule.due(time):
+            x = sample(x, stamp)
         for messages in self._schedule.released(time):
             outbox += messages
         if outbox:
