@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from shark_sim.schedule import OutputSchedule
+from shark_sim.schedule import BLOCK, OutputSchedule
 
 DT = 0.001
 
@@ -47,3 +47,18 @@ def test_a_long_run_stays_on_the_grid() -> None:
     schedule.add('odom', 0.02)
     due = [step for step in range(200_001) if schedule.due(step * DT)]
     assert due == list(range(0, 200_001, 20))
+
+
+def test_outputs_fall_due_where_step_reaching_puts_them_across_blocks() -> None:
+    # Due steps are worked out a block at a time; each must be the step step_reaching gives its due time.
+    for dt, period in ((0.001, 0.01), (0.0005, 1 / 30), (1 / 3000, 0.0123), (0.002, 1 / 7), (0.00137, 0.00137)):
+        schedule: OutputSchedule[str, str] = OutputSchedule(dt)
+        schedule.add('out', period)
+        reference: OutputSchedule[str, str] = OutputSchedule(dt)
+        due, step, count = [], 0, 0
+        while count < 2 * BLOCK + 5:
+            if schedule.due(step * dt):
+                due.append(step)
+                count += 1
+            step = schedule.next_event(step)
+        assert due == [0] + [reference.step_reaching(0, k * period) for k in range(1, len(due))], (dt, period)

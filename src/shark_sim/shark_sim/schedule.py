@@ -11,13 +11,18 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Generic, TypeVar
+
+import numpy as np
 
 EPS = 1e-12  # sim time (s) within which an output or a release counts as due
 
 Key = TypeVar('Key')
 Item = TypeVar('Item')
+
+
+BLOCK = 1024  # due times and steps worked out at once, per output
 
 
 @dataclass
@@ -27,6 +32,10 @@ class _Output(Generic[Key]):
     count: int  # outputs made; the next is due at count * period, so rounding never accumulates
     due_time: float  # count * period, s
     due_step: int  # the first step count whose time reaches the due time
+    # The due times (s) and steps of counts first to first + BLOCK - 1, worked out together (:func:`_due_block`).
+    first: int = 0
+    times: list[float] = field(default_factory=list)
+    steps: list[int] = field(default_factory=list)
 
 
 class OutputSchedule(Generic[Key, Item]):
@@ -74,8 +83,11 @@ class OutputSchedule(Generic[Key, Item]):
         for output in self._outputs:
             if reached >= output.due_time:
                 output.count += 1
-                output.due_time = output.count * output.period
-                output.due_step = self.step_reaching(0, output.due_time)
+                k = output.count - output.first
+                if k >= len(output.times):
+                    output.first, k = output.count, 0
+                    output.times, output.steps = _due_block(output.count, output.period, self._dt)
+                output.due_time, output.due_step = output.times[k], output.steps[k]
                 keys.append(output.key)
             if first is None or output.due_step < first:
                 first = output.due_step
@@ -93,3 +105,16 @@ class OutputSchedule(Generic[Key, Item]):
         while self._pending and self._pending[0][0] <= time + EPS:
             out.append(heapq.heappop(self._pending)[3])
         return out
+
+
+def _due_block(first: int, period: float, dt: float) -> tuple[list[float], list[int]]:
+    """Due times (s) and steps of the outputs ``first`` to ``first + BLOCK - 1`` of one ``period`` (s): for each,
+    ``count * period`` and ``step_reaching(0, that)``, the same numbers worked out for the block at once (a call
+    of step_reaching per output was a fifth of the schedule's time)."""
+    times = np.arange(first, first + BLOCK, dtype=np.float64) * period
+    steps = np.maximum(np.ceil((times - EPS) / dt).astype(np.int64) - 1, 1)
+    short = steps * dt + EPS < times
+    while short.any():
+        steps += short
+        short = steps * dt + EPS < times
+    return times.tolist(), steps.tolist()
