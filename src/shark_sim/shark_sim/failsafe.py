@@ -108,18 +108,24 @@ def commanded(monitor: Monitor, t: float) -> Monitor:
 
 def step(monitor: Monitor, config: FailsafeConfig, t: float, depth: float, charge_fraction: float) -> FailsafeUpdate:
     """Check the triggers at sim time ``t`` (s) with the depth meter's ``depth`` (m) and the gauge's fraction."""
+    silence = None if monitor.last_command is None else t - monitor.last_command  # s since the last command
+    timed_out = config.command_timeout > 0.0 and silence is not None and silence > config.command_timeout
+    too_deep = math.isfinite(depth) and depth > config.depth_limit
+    low = charge_fraction < config.low_fraction
+    if not (timed_out or too_deep or low) and monitor.mode is Mode.NORMAL and not monitor.causes:
+        # Nothing triggers and nothing has: the usual reading, decided on the numbers alone (the cause flags'
+        # operators are Python code, and the firmware checks 20 readings a sim second).
+        return FailsafeUpdate(monitor, (), False)
     new = Cause.NONE
     reports = []
-    if (config.command_timeout > 0.0 and monitor.last_command is not None
-            and t - monitor.last_command > config.command_timeout
-            and not monitor.causes & Cause.COMMAND_TIMEOUT):
+    if timed_out and silence is not None and not monitor.causes & Cause.COMMAND_TIMEOUT:
         new |= Cause.COMMAND_TIMEOUT
-        reports.append(f'failsafe: no command for {t - monitor.last_command:.2f} s (command_timeout '
+        reports.append(f'failsafe: no command for {silence:.2f} s (command_timeout '
                        f'{config.command_timeout:g} s)')
-    if math.isfinite(depth) and depth > config.depth_limit and not monitor.causes & Cause.DEPTH_LIMIT:
+    if too_deep and not monitor.causes & Cause.DEPTH_LIMIT:
         new |= Cause.DEPTH_LIMIT
         reports.append(f'failsafe: depth {depth:.2f} m beyond the depth limit {config.depth_limit:g} m')
-    if charge_fraction < config.low_fraction and not monitor.causes & Cause.LOW_BATTERY:
+    if low and not monitor.causes & Cause.LOW_BATTERY:
         new |= Cause.LOW_BATTERY
         reports.append(f'failsafe: battery at {100 * charge_fraction:.2f} % charge, below the low level '
                        f'{100 * config.low_fraction:g} %')
