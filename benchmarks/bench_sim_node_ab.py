@@ -11,9 +11,10 @@ in process; after a start delay (discovery) and a second of sim time it counts t
 CPU time of that process (all its threads: Cyclone's receive and timed-event
 threads too) and of its main thread alone over ``--seconds`` of sim time. On a shared
 machine CPU time moves far less with the neighbours' load than wall time does, and
-alternating the two checkouts exposes both to the same load; the wall-clock factor
-is printed too, for a quiet machine. Both checkouts must have the sim_node split
-(9a12704) or later.
+alternating the two checkouts (the order turned about each run) exposes both to the
+same load; the ratio within each pair, its median and quartiles, is the figure to
+read. The wall-clock factor is printed too, for a quiet machine. Both checkouts must
+have the sim_node split (9a12704) or later.
 """
 
 from __future__ import annotations
@@ -93,9 +94,10 @@ def main() -> int:
     args = parser.parse_args()
     results: dict[str, list[tuple[float, float, float]]] = {'before': [], 'after': []}
     for run in range(args.runs):
-        for name, values in results.items():
-            values.append(node_factors(getattr(args, name).resolve(), args.seconds))
-            process, thread, wall = values[-1]
+        names = list(results) if run % 2 == 0 else list(reversed(results))  # the order turned about each run
+        for name in names:
+            results[name].append(node_factors(getattr(args, name).resolve(), args.seconds))
+            process, thread, wall = results[name][-1]
             print(f'run {run + 1}/{args.runs} {name}: {process:.1f} sim s per CPU s (main thread {thread:.1f}), '
                   f'{wall:.1f}x wall', flush=True)
     medians = {}
@@ -106,6 +108,12 @@ def main() -> int:
               f'{medians[name][1]:.1f}; wall {medians[name][2]:.1f}x')
     ratios = [a / b for a, b in zip(medians['after'], medians['before'], strict=True)]
     print(f'after / before: {ratios[0]:.2f} per CPU s, {ratios[1]:.2f} main thread, {ratios[2]:.2f} wall')
+    if args.runs >= 2:
+        # Runs seconds apart share the machine's phase, which moves a run's figure by a third within minutes:
+        # the ratio within each pair is the steadier figure to read.
+        paired = [a[0] / b[0] for a, b in zip(results['after'], results['before'], strict=True)]
+        low, _, high = statistics.quantiles(paired, n=4)
+        print(f'paired ratio per CPU s: median {statistics.median(paired):.3f} (quartiles {low:.3f}, {high:.3f})')
     return 0
 
 
