@@ -7,8 +7,10 @@ Each run is a fresh ``python -m shark_sim.reproduce --quiet --out <tmp>`` import
 checkout's packages (``src/<pkg>``) with its numba cache warm (one untimed run of each
 first). Wall time is what a user waits; CPU time (user + system of the command and its
 children, every thread) moves far less with the neighbours' load, and CPU / wall says
-how much of the two cores the command kept busy. Also checks that the two checkouts
-wrote the same metrics.json (but for the run record) and comparison.md.
+how much of the two cores the command kept busy. The order is turned about each run, and
+the ratio within each pair, its median and quartiles, is printed beside the medians'
+ratio. Also checks that the two checkouts wrote the same metrics.json (but for the run
+record) and comparison.md.
 """
 
 from __future__ import annotations
@@ -58,8 +60,9 @@ def main() -> int:
             reproduce(checkout, outs[name])  # fill or load the numba cache
         same = _artefacts(outs['before']) == _artefacts(outs['after'])
         for run in range(args.runs):
-            for name, checkout in checkouts.items():
-                wall, cpu = reproduce(checkout, outs[name])
+            names = list(checkouts) if run % 2 == 0 else list(reversed(checkouts))  # the order turned about
+            for name in names:
+                wall, cpu = reproduce(checkouts[name], outs[name])
                 walls[name].append(wall)
                 cpus[name].append(cpu)
                 print(f'run {run + 1}/{args.runs} {name}: {wall:.1f} s wall, {cpu:.1f} s CPU', flush=True)
@@ -69,6 +72,11 @@ def main() -> int:
               f'({", ".join(f"{v:.1f}" for v in cpus[name])})')
     print(f'after / before: wall {statistics.median(walls["after"]) / statistics.median(walls["before"]):.2f}, '
           f'CPU {statistics.median(cpus["after"]) / statistics.median(cpus["before"]):.2f}')
+    if args.runs >= 2:  # the ratio within each pair of runs, seconds apart: steadier than the medians' ratio
+        for label, values in (('wall', walls), ('CPU', cpus)):
+            paired = [a / b for a, b in zip(values['after'], values['before'], strict=True)]
+            low, _, high = statistics.quantiles(paired, n=4)
+            print(f'paired ratio, {label}: median {statistics.median(paired):.3f} (quartiles {low:.3f}, {high:.3f})')
     print(f'metrics.json and comparison.md {"identical" if same else "DIFFER"}')
     return 0 if same else 1
 

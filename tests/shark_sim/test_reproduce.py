@@ -234,19 +234,25 @@ def test_command_line_reports_bad_input(tmp_path: Path) -> None:
     assert 'nope.yaml' in done.stderr
 
 
-def test_drawing_workers_draw_what_they_are_sent_and_a_failure_fails_the_run(tmp_path: Path) -> None:
+def test_drawing_workers_draw_what_they_are_sent(tmp_path: Path) -> None:
     # os.mkdir stands in for a drawing: it lands a directory, or fails when its parent is missing.
     with DrawingWorkers('os') as workers:
         workers.draw([('mkdir', (str(tmp_path / name),)) for name in 'abc'])
     assert sorted(p.name for p in tmp_path.iterdir()) == ['a', 'b', 'c']  # both workers' share
+
+
+@pytest.mark.parametrize('failing', [0, 1], ids=['the first worker', 'the worker it forked'])
+def test_a_failed_drawing_fails_the_run_and_the_others_still_land(tmp_path: Path, failing: int) -> None:
+    drawings = [('mkdir', (str(tmp_path / 'd'),))]
+    drawings.insert(failing, ('mkdir', (str(tmp_path / 'missing' / 'x'),)))  # the k-th drawing: worker k's
     with DrawingWorkers('os') as workers, pytest.raises(RuntimeError, match='exit code 1'):
-        workers.draw([('mkdir', (str(tmp_path / 'missing' / 'x'),)), ('mkdir', (str(tmp_path / 'd'),))])
-    assert (tmp_path / 'd').exists()  # the other worker's drawing still lands
+        workers.draw(drawings)
+    assert (tmp_path / 'd').exists()
 
 
 def test_drawing_workers_given_nothing_stop_when_left() -> None:
     with DrawingWorkers('os') as workers:
-        processes = [process for process, _ in workers._workers]
-        assert len(processes) == 2
-        assert all(process.is_alive() for process in processes)
-    assert all(process.exitcode == 0 for process in processes)
+        process = workers._process
+        assert process is not None
+        assert process.is_alive()
+    assert process.exitcode == 0

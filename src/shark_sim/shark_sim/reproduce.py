@@ -18,8 +18,10 @@ import importlib
 import json
 import math
 import multiprocessing
+import os
 import sys
 import time
+import traceback
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -444,46 +446,53 @@ COMPARISON_FIGURE = 'formulations_compared.png'  # beside metrics.json: the form
 
 
 class DrawingWorkers:
-    """Processes that draw the figures, forked before the batch runs.
+    """Processes that draw the figures, started before the batch runs.
 
-    matplotlib is single-threaded and slow to import (half a second): each worker imports
-    the drawing module while the parent loads and starts the batch, mostly on one core,
-    then waits for its share of the drawings. Drawings are sent as a function's name in
-    that module and its arguments (pickled: the parent never imports matplotlib). Where
-    fork is unavailable the parent draws them itself. Use as a context manager: leaving
-    it stops the workers that were given nothing.
+    matplotlib is single-threaded and slow to import (half a second). One worker is
+    forked and imports the drawing module while the parent loads and starts the batch,
+    mostly on one core; then it forks the other workers from itself, so the module is
+    imported once and no third process competes with the parent's start for the two
+    cores. Each worker then waits for its share of the drawings, sent as a function's
+    name in that module and its arguments (pickled: the parent never imports
+    matplotlib). Where fork is unavailable the parent draws them itself. Use as a
+    context manager: leaving it stops the workers that were given nothing.
 
     Args:
-        module: The drawing module, imported by each worker.
+        module: The drawing module, imported by the first worker before it forks the others.
         count: Workers (the machine's two cores).
 
     """
 
     def __init__(self, module: str = 'shark_sim.figures', count: int = 2) -> None:
         self._module = module
-        self._workers: list[tuple[Any, Any]] = []  # (process, parent's end of its pipe)
+        self._process: Any = None  # the first worker; the others are its children
+        self._pipes: list[Any] = []  # the parent's end of each worker's pipe, the first worker's first
         if 'fork' not in multiprocessing.get_all_start_methods():
             return
         context = multiprocessing.get_context('fork')
-        for _ in range(count):
-            mine, theirs = context.Pipe()
-            process = context.Process(target=_draw_sent, args=(theirs, module), daemon=True)
-            process.start()
+        pairs = [context.Pipe() for _ in range(count)]
+        self._process = context.Process(target=_first_worker, args=([theirs for _, theirs in pairs], module),
+                                        daemon=True)
+        self._process.start()
+        for _, theirs in pairs:
             theirs.close()
-            self._workers.append((process, mine))
+        self._pipes = [mine for mine, _ in pairs]
 
     def __enter__(self) -> DrawingWorkers:
         return self
 
     def __exit__(self, *exc_info: object) -> None:
-        for process, pipe in self._workers:
-            if process.exitcode is None and not pipe.closed:
+        for pipe in self._pipes:
+            with contextlib.suppress(OSError):  # a worker that is gone
                 pipe.send(None)  # nothing to draw: stop
-            process.join(timeout=30.0)
-            if process.is_alive():
-                process.terminate()
-                process.join()
-        self._workers = []
+            pipe.close()
+        self._pipes = []
+        if self._process is not None:
+            self._process.join(timeout=30.0)
+            if self._process.is_alive():
+                self._process.terminate()
+                self._process.join()
+            self._process = None
 
     def draw(self, drawings: Sequence[Drawing]) -> None:
         """Draw ``drawings``, shared round the workers, and wait for them all.
@@ -492,29 +501,57 @@ class DrawingWorkers:
             RuntimeError: a worker failed (its traceback is on stderr); the others' drawings still land.
 
         """
-        if not self._workers:
+        if self._process is None:
             _draw(self._module, drawings)
             return
-        count = len(self._workers)
-        for k, (_, pipe) in enumerate(self._workers):
-            with contextlib.suppress(OSError):  # a worker that is gone: its exit code says why
+        count = len(self._pipes)
+        for k, pipe in enumerate(self._pipes):
+            with contextlib.suppress(OSError):  # a worker that is gone: the first worker's exit code says so
                 pipe.send(list(drawings[k::count]))
             pipe.close()
-        failed = []
-        for process, _ in self._workers:
-            process.join()
-            if process.exitcode != 0:
-                failed.append(str(process.exitcode))
-        self._workers = []
-        if failed:
-            msg = f'figures: a drawing process failed with exit code {", ".join(failed)}'
+        self._pipes = []
+        process, self._process = self._process, None
+        process.join()
+        if process.exitcode != 0:
+            msg = f'figures: a drawing process failed with exit code {process.exitcode}'
             raise RuntimeError(msg)
 
 
-def _draw_sent(pipe: Any, module_name: str) -> None:
-    """A drawing worker: import the module, then draw what arrives (None: nothing)."""
+def _first_worker(pipes: list[Any], module_name: str) -> None:
+    """The first drawing worker: import the module, fork a worker for each pipe after the first (they inherit
+    the import), draw what arrives on the first; exit 1 if any of them failed."""
     importlib.import_module(module_name)
-    _draw(module_name, pipe.recv() or ())
+    children = []
+    for pipe in pipes[1:]:
+        pid = os.fork()
+        if pid == 0:  # a worker of its own: never returns into this function's caller
+            for other in pipes:
+                if other is not pipe:
+                    other.close()
+            os._exit(_draw_sent(pipe, module_name))
+        children.append(pid)
+    for pipe in pipes[1:]:
+        pipe.close()
+    status = _draw_sent(pipes[0], module_name)
+    for pid in children:
+        _, wait_status = os.waitpid(pid, 0)
+        if os.waitstatus_to_exitcode(wait_status) != 0:
+            status = 1
+    sys.exit(status)
+
+
+def _draw_sent(pipe: Any, module_name: str) -> int:
+    """Draw what arrives on ``pipe`` (None: nothing); the exit status, 1 with the traceback on stderr if a drawing
+    failed."""
+    try:
+        _draw(module_name, pipe.recv() or ())
+    except Exception:  # any failure of a drawing fails the run; the traceback says which
+        traceback.print_exc()
+        sys.stderr.flush()
+        return 1
+    finally:
+        pipe.close()
+    return 0
 
 
 def _draw(module_name: str, drawings: Sequence[Drawing]) -> None:
