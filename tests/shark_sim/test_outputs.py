@@ -11,7 +11,7 @@ from shark_description.joints import FIN_JOINTS, TAIL_JOINTS, WEIGHT_JOINT
 from shark_description.parameters import SharkParameters
 from shark_description.urdf import default_urdf_file
 from shark_sim import servo
-from shark_sim.frames import R_enu_flu
+from shark_sim.frames import R_enu_flu, axis_angle_matrix
 from shark_sim.joint_tree import JointTree, read_joints
 from shark_sim.model.vehicle import Vehicle
 from shark_sim.outputs import Clock, Odometry, SensorMessages
@@ -90,28 +90,50 @@ def _transform(parent: str, child: str, xyz: Any, q: Any) -> Any:
         transform=T['geometry_msgs/msg/Transform'](translation=_vector(xyz), rotation=_quaternion(q)))
 
 
+def _joint_transforms_hold(decoded: Any, names: tuple[str, ...], positions: np.ndarray) -> None:
+    """Each moving joint's transform in /tf (after odom -> base_link) is its URDF origin moved by its position."""
+    moving = [j for j in read_joints(default_urdf_file()) if j.kind != 'fixed']
+    for joint, stamped in zip(moving, decoded.transforms[1:], strict=True):
+        q = names.index(joint.name) if joint.name in names else None
+        position = 0.0 if q is None else float(positions[q])
+        t, r = stamped.transform.translation, stamped.transform.rotation
+        rotation = _rotation([r.x, r.y, r.z, r.w])
+        if joint.kind == 'prismatic':
+            np.testing.assert_allclose([t.x, t.y, t.z], joint.xyz + joint.rotation @ joint.axis * position,
+                                       rtol=0, atol=1e-15)
+            np.testing.assert_allclose(rotation, joint.rotation, rtol=0, atol=1e-12)
+        else:
+            np.testing.assert_array_equal([t.x, t.y, t.z], joint.xyz)
+            np.testing.assert_allclose(rotation, joint.rotation @ axis_angle_matrix(joint.axis, position),
+                                       rtol=0, atol=1e-12)
+
+
 def test_joints_tf_odometry_clock() -> None:
     names = ('tail_joint_1', 'tail_joint_2', 'tail_joint_3', 'pectoral_fin_port_joint',
              'pectoral_fin_starboard_joint', 'barycenter_joint')
     tree = JointTree(default_urdf_file(), names)
     positions, rates = np.array([0.1, -0.2, 0.3, 0.05, 0.05, 0.02]), np.array([1.0, -2.0, 3.0, 0.0, 0.0, 0.0])
-    assert tree.joint_states(NS, positions, rates) == _cdr(T['sensor_msgs/msg/JointState'](
-        header=_header(''), name=list(names), position=positions, velocity=rates, effort=np.zeros(0)))
+    bank = servo.at_rest(servo.N_BANK)
+    bank[:, servo.S_ANGLE], bank[:, servo.S_RATE] = positions[:-1], rates[:-1]
     x = np.array([1.0, 2.0, 3.0, 0.1, -0.2, 0.3, 1.0, 0.1, -0.1, 0.01, 0.02, 0.03])
     odometry = Odometry()
+    states, odom, tf = tree.ground_truth(NS, x, bank, float(positions[-1]), odometry)
+    assert states == _cdr(T['sensor_msgs/msg/JointState'](
+        header=_header(''), name=list(names), position=positions, velocity=rates, effort=np.zeros(0)))
     numbers = odometry.numbers(x)
     position, quaternion = numbers[0:3], numbers[3:7]
     np.testing.assert_array_equal(position, [2.0, 1.0, -3.0])
     np.testing.assert_allclose(_rotation(quaternion), R_enu_flu(0.1, -0.2, 0.3), rtol=0, atol=1e-15)
     twist = T['geometry_msgs/msg/TwistWithCovariance'](twist=T['geometry_msgs/msg/Twist'](
         linear=_vector([1.0, -0.1, 0.1]), angular=_vector([0.01, -0.02, -0.03])), covariance=np.zeros(36))
-    assert odometry.message(NS, numbers) == _cdr(T['nav_msgs/msg/Odometry'](
+    want_odom = _cdr(T['nav_msgs/msg/Odometry'](
         header=_header('odom'), child_frame_id='base_link', pose=T['geometry_msgs/msg/PoseWithCovariance'](
             pose=T['geometry_msgs/msg/Pose'](position=_point(position), orientation=_quaternion(quaternion)),
             covariance=np.zeros(36)), twist=twist))
+    assert odom == want_odom
+    assert odometry.message(NS, numbers) == want_odom
     joints = read_joints(default_urdf_file())
     moving = [j for j in joints if j.kind != 'fixed']
-    tf = tree.tf(NS, numbers[0:7], positions)
     decoded = STORE.deserialize_cdr(tf, 'tf2_msgs/msg/TFMessage')
     assert [(t.header.frame_id, t.child_frame_id) for t in decoded.transforms] == [
         ('odom', 'base_link'), *((j.parent, j.child) for j in moving)]
@@ -121,6 +143,7 @@ def test_joints_tf_odometry_clock() -> None:
                    [t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z, t.transform.rotation.w])
         for t in decoded.transforms]))
     assert decoded.transforms[0].transform.translation.z == position[2]
+    _joint_transforms_hold(decoded, names, positions)
     fixed = [j for j in joints if j.kind == 'fixed']
     assert tree.tf_static(NS) == _cdr(T['tf2_msgs/msg/TFMessage'](
         transforms=[_transform(j.parent, j.child, j.xyz, j.quaternion) for j in fixed]))
@@ -147,20 +170,30 @@ def test_the_compiled_imu_output_is_the_sample_and_messages_of_the_python_path(p
     np.testing.assert_array_equal(compiled.imu_noise[0], reference.imu_noise[0])
 
 
-def test_the_compiled_ground_truth_is_joint_states_odometry_and_tf_of_the_same_numbers() -> None:
+def test_the_ground_truth_of_random_states_is_their_joint_states_odometry_and_tf() -> None:
     rng = np.random.default_rng(9)
     names = TAIL_JOINTS + FIN_JOINTS + (WEIGHT_JOINT,)
-    reference, compiled = JointTree(default_urdf_file(), names), JointTree(default_urdf_file(), names)
-    reference_odometry, compiled_odometry = Odometry(), Odometry()
-    for k in range(50):
+    tree = JointTree(default_urdf_file(), names)
+    reference_odometry, odometry = Odometry(), Odometry()
+    for k in range(50):  # one tree and one odometry for all: each call must rewrite every changing number
         x, bank, weight = rng.normal(size=12), _bank(rng), float(rng.normal(scale=0.01))
         ns = int(rng.integers(0, 2**31 * 1_000_000_000))
         positions = np.append(bank[:, servo.S_ANGLE], weight)
         rates = np.append(bank[:, servo.S_RATE], 0.0)
+        states, odom, tf = tree.ground_truth(ns, x, bank, weight, odometry)
+        stamp = T['builtin_interfaces/msg/Time'](sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        assert states == _cdr(T['sensor_msgs/msg/JointState'](
+            header=T['std_msgs/msg/Header'](stamp=stamp, frame_id=''), name=list(names), position=positions,
+            velocity=rates, effort=np.zeros(0))), f'sample {k}'
         numbers = reference_odometry.numbers(x)
-        want = (reference.joint_states(ns, positions, rates), reference_odometry.message(ns, numbers),
-                reference.tf(ns, numbers[0:7], positions))
-        assert compiled.ground_truth(ns, x, bank, weight, compiled_odometry) == want, f'sample {k}'
+        assert odom == reference_odometry.message(ns, numbers), f'sample {k}'
+        decoded = STORE.deserialize_cdr(tf, 'tf2_msgs/msg/TFMessage')
+        assert all((t.header.stamp.sec, t.header.stamp.nanosec) == (stamp.sec, stamp.nanosec)
+                   for t in decoded.transforms)
+        base = decoded.transforms[0].transform
+        assert [base.translation.x, base.translation.y, base.translation.z, base.rotation.x, base.rotation.y,
+                base.rotation.z, base.rotation.w] == numbers[0:7].tolist(), f'sample {k}'
+        _joint_transforms_hold(decoded, names, positions)
 
 
 def test_the_compiled_ground_truth_needs_the_banks_joints_and_the_weights() -> None:

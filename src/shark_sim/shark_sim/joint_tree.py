@@ -106,8 +106,8 @@ def _ground_truth(x: FloatArray, bank: FloatArray, x_w: float, ns: int, odom_val
                   axes: FloatArray, prismatic_slots: NDArray[np.intp], prismatic_index: NDArray[np.intp],
                   origin_xyz: FloatArray, directions: FloatArray) -> None:
     """Odometry of state ``x``, joint_states of the servo ``bank`` (angles, rates) and the weight at ``x_w`` (m,
-    its rate reported 0), and /tf along them, written into their messages stamped ``ns``: what
-    :meth:`shark_sim.outputs.Odometry.message`, :meth:`JointTree.joint_states` and :meth:`JointTree.tf` write."""
+    its rate reported 0), and /tf along them, written into their messages stamped ``ns``
+    (:meth:`JointTree.ground_truth`)."""
     odometry = odometry_numbers(x)
     write_into(odom_values, odom_index, odometry, 0)
     joints = bank.shape[0]
@@ -185,29 +185,13 @@ class JointTree:
         store_fields: dict[str, object] = {'transforms': [_transform_stamped(p, c) for p, c in frames]}
         return Template('tf2_msgs/msg/TFMessage', store_fields)
 
-    def joint_states(self, ns: int, positions: FloatArray, rates: FloatArray) -> bytes:
-        """JointState of every joint: positions and rates in the names' order."""
-        self._states.stamp(ns)
-        self._state_values(np.concatenate([positions, rates]))
-        return self._states.payload()
-
-    def tf(self, ns: int, base: FloatArray, positions: FloatArray) -> bytes:
-        """/tf: odom -> base_link at ``base`` (7,), the ENU position (m) and the ENU<-FLU quaternion (x, y, z, w)
-        (odometry's first seven numbers), then each moving joint at its position (absent names: 0)."""
-        self._angles[:-1] = positions
-        _moving_transforms(self._tf_numbers, base, self._angles, self._revolute_slots, self._revolute_index,
-                           self._revolute_origins, self._revolute_axes, self._prismatic_slots, self._prismatic_index,
-                           self._prismatic_xyz, self._prismatic_directions)
-        self._tf.stamp(ns)
-        self._tf_values(self._tf_numbers)
-        return self._tf.payload()
-
     def ground_truth(self, ns: int, x: FloatArray, bank: FloatArray, x_w: float,
                      odometry: Odometry) -> tuple[bytes, bytes, bytes]:
         """joint_states, Odometry and /tf at ``ns`` of the state ``x`` (12,), the servo ``bank``'s angles and
-        rates and the weight at ``x_w`` (m), in one compiled call: :meth:`joint_states`,
-        :meth:`shark_sim.outputs.Odometry.message` and :meth:`tf` of the same numbers, bit for bit. The tree's
-        names must be the bank's joints in its order, then the weight's (its rate reported 0)."""
+        rates and the weight at ``x_w`` (m), in one compiled call. joint_states has the positions and rates in
+        the names' order, which must be the bank's joints in its order, then the weight's (its rate reported 0);
+        Odometry is :meth:`shark_sim.outputs.Odometry.message` of the state; /tf is odom -> base_link (odometry's
+        pose), then each moving joint at its position (a name not reported: 0)."""
         if len(self._index) != bank.shape[0] + 1:
             msg = f'ground_truth: {len(self._index)} joint names for {bank.shape[0]} servos and the weight'
             raise ValueError(msg)
