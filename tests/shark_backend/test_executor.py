@@ -5,7 +5,19 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from shark_backend import Node, QoSProfile, SingleThreadedExecutor, message, request_stop, ros, run_nodes
+import pytest
+
+from shark_backend import (
+    BACKEND,
+    Node,
+    Parameter,
+    QoSProfile,
+    SingleThreadedExecutor,
+    message,
+    request_stop,
+    ros,
+    run_nodes,
+)
 
 Int32 = message('std_msgs/msg/Int32')
 RELIABLE = QoSProfile(depth=10)
@@ -117,3 +129,60 @@ def test_run_nodes_builds_in_order_and_destroys_last_to_first(dds_env: dict[str,
     assert run_nodes([recorded(StoppingAsker), recorded(Answerer)], ['test', '--ros-args']) == 0
     assert events == ['built asker', 'built answerer', 'destroy answerer ok=True', 'destroy asker ok=True']
     assert not ros.ok(), 'the context is shut down after the nodes'
+
+
+def test_the_spinning_executor_runs_every_node_added(ros_init: Callable[..., None]) -> None:
+    ros_init()
+    asker, answerer = Asker(), Answerer()
+    executor = ros.spinning_executor([asker, answerer])
+    executor.add_node(answerer)
+    asker.create_timer(0.01, lambda: request_stop() if len(asker.answers) >= 3 else None)
+    stopper = answerer.create_timer(20.0, request_stop)  # bounds the test if the answers never come
+    ros.spin(asker, executor)
+    executor.shutdown()
+    assert asker.answers[:3] == [1001, 1002, 1003]
+    assert answerer.heard[:3] == [1, 2, 3]
+    answerer.destroy_timer(stopper)
+    answerer.destroy_node()
+    asker.destroy_node()
+
+
+@pytest.mark.skipif(BACKEND != 'rclpy', reason='the choice between rclpy executors')
+def test_under_rclpy_nodes_spin_on_the_events_executor_where_it_serves_them(
+        ros_init: Callable[..., None]) -> None:
+    import rclpy.executors
+
+    try:
+        from rclpy.experimental import EventsExecutor  # noqa: F401 - a later Jazzy's backport
+    except ImportError:
+        expected = 'SingleThreadedExecutor'
+    else:
+        expected = 'EventsExecutor'
+    ros_init()
+    asker, answerer = Asker(), Answerer()
+    assert type(ros.spinning_executor([asker, answerer])).__name__ == expected
+    timed = Node('timed')
+    timed.set_parameters([Parameter('use_sim_time', value=True)])
+    assert isinstance(ros.spinning_executor([asker, timed]), rclpy.executors.SingleThreadedExecutor), \
+        'a node on sim time gets the executor whose timers follow /clock'
+    timed.destroy_node()
+    listener = Node('listener')
+    listener.create_subscription(Int32, 'question', lambda msg, info: None, RELIABLE)
+    assert isinstance(ros.spinning_executor([listener]), rclpy.executors.SingleThreadedExecutor), \
+        'a callback taking the message info gets the executor that passes it'
+    listener.destroy_node()
+    woken: list[int] = []
+    guard = answerer.create_guard_condition(lambda: woken.append(1))  # type: ignore[attr-defined]
+    executor = ros.spinning_executor([asker, answerer])
+    assert isinstance(executor, rclpy.executors.SingleThreadedExecutor), 'the events executor takes no guards'
+    executor.add_node(answerer)
+    guard.trigger()
+    asker.create_timer(0.01, lambda: request_stop() if len(asker.answers) >= 3 and woken else None)
+    stopper = answerer.create_timer(20.0, request_stop)
+    ros.spin(asker, executor)
+    executor.shutdown()
+    assert asker.answers[:3] == [1001, 1002, 1003]
+    assert woken, 'the guard condition woke its callback'
+    answerer.destroy_timer(stopper)
+    answerer.destroy_node()
+    asker.destroy_node()

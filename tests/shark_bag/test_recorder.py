@@ -15,6 +15,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.rosbag2 import Reader
 
+from shark_backend import QoSProfile
 from shark_bag.repair import salvage
 from shark_sim.launcher import NODES, RECORDER_HEAD_START_S, node_command
 from shark_types import type_hash, typestore
@@ -108,6 +109,37 @@ def test_counts_equal_what_was_sent_and_times_are_monotonic(recorded: Path) -> N
                 sent.append(store.deserialize_cdr(raw, connection.msgtype).frequency)
     # Exactly what was sent once the recorder had subscribed (the earlier discovery message is volatile).
     assert sent == [i / SENT for i in range(SENT)]
+
+
+BURST = 3000
+
+
+def test_sigint_right_after_a_burst_takes_what_had_arrived(graph: dict[str, str], tmp_path: Path) -> None:
+    """The stop comes as the last message is sent: the recorder takes its backlog before it closes the bag."""
+    bag = tmp_path / 'burst'
+    recorder = start_node('shark_bag.recorder', graph, '-p', f'output:={bag}', '-p', 'topics:=[/burst]')
+    try:
+        probe = Probe(int(graph['ROS_DOMAIN_ID']))
+        try:
+            reliable = QoSProfile(depth=BURST)  # reliable, keeping every message until the recorder has it
+            probe.advertise('burst', 'std_msgs/msg/Int32', reliable)
+            probe.spin_until(lambda: probe.subscriber_count('burst') > 0, 30.0, 'the recorder to subscribe')
+            probe.spin_for(1.0)
+            for i in range(BURST):
+                probe.publish('burst', 'std_msgs/msg/Int32', reliable, data=i)
+            recorder.send_signal(signal.SIGINT)
+            probe.spin_for(0.5)  # the writer still answers the recorder's acknowledgements
+        finally:
+            probe.close()
+        out, _ = recorder.communicate(timeout=15)  # no second signal, which would cut the recorder short
+    finally:
+        if recorder.poll() is None:
+            stop_node(recorder, signal.SIGKILL)
+    assert recorder.returncode == 0, out
+    store = typestore()
+    with Reader(bag) as reader:
+        taken = [store.deserialize_cdr(raw, connection.msgtype).data for connection, _, raw in reader.messages()]
+    assert taken == list(range(BURST)), f'{len(taken)} of {BURST} in the bag'
 
 
 def test_sigkill_leaves_a_readable_bag_and_repair_makes_it_whole(graph: dict[str, str], tmp_path: Path) -> None:

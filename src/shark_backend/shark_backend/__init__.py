@@ -8,8 +8,10 @@ Nodes import everything ROS from here and stay unaware of the backend::
 ``ros`` offers rclpy's init / spin / spin_once / spin_until_future_complete / ok / shutdown /
 try_shutdown, with one way of ending under both backends (:mod:`shark_backend.interrupts`):
 Ctrl-C and SIGTERM end spin() between callbacks, and a node that is done calls
-:func:`request_stop`. ``message('pkg/srv/Name')`` gives a service class with ``Request``
-and ``Response``, for ``Node.create_service`` and ``Node.create_client``.
+:func:`request_stop`. ``ros.spinning_executor(nodes)`` is the executor run_nodes spins
+nodes on: rclpy's EventsExecutor where it serves them. ``message('pkg/srv/Name')`` gives
+a service class with ``Request`` and ``Response``, for ``Node.create_service`` and
+``Node.create_client``.
 Set ``SHARK_BACKEND=dds`` to use the DDS backend even where rclpy exists.
 """
 
@@ -49,6 +51,7 @@ if BACKEND == 'rclpy':
         ReliabilityPolicy,
         SetParametersResult,
         SingleThreadedExecutor,
+        SubscriptionEventCallbacks,
         Time,
         message,
         qos_profile_sensor_data,
@@ -71,6 +74,7 @@ else:
         ReliabilityPolicy,
         SetParametersResult,
         SingleThreadedExecutor,
+        SubscriptionEventCallbacks,
         Time,
         message,
         qos_profile_sensor_data,
@@ -112,7 +116,7 @@ def run_nodes(factories: Sequence[Callable[[], Any]], args: list[str] | None = N
         with GATE.callbacks():
             for factory in factories:
                 nodes.append(factory())
-        executor = SingleThreadedExecutor()
+        executor = ros.spinning_executor(nodes)
         for node in nodes[1:]:
             executor.add_node(node)
         ros.spin(nodes[0], executor)
@@ -143,6 +147,7 @@ __all__ = [
     'ReliabilityPolicy',
     'SetParametersResult',
     'SingleThreadedExecutor',
+    'SubscriptionEventCallbacks',
     'Time',
     'message',
     'qos_profile_sensor_data',

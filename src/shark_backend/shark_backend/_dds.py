@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from types import SimpleNamespace
+from typing import Any
 
 from shark_backend.dds import node as _node
 from shark_backend.dds.clock import Duration, Time
@@ -21,18 +23,26 @@ from shark_backend.dds.qos import (
     HistoryPolicy,
     QoSProfile,
     ReliabilityPolicy,
+    SubscriptionEventCallbacks,
     qos_profile_sensor_data,
     qos_profile_system_default,
 )
 
+
+def spinning_executor(nodes: Sequence[Node] = (), context: Any = None) -> SingleThreadedExecutor:
+    """The executor that run_nodes runs ``nodes`` on: this backend has one."""
+    return SingleThreadedExecutor(context=context)
+
+
 ros = SimpleNamespace(init=_node.init, ok=_node.ok, shutdown=_node.shutdown, try_shutdown=_node.try_shutdown,
                       spin=_node.spin, spin_once=_node.spin_once,
                       spin_until_future_complete=_node.spin_until_future_complete,
-                      remaining_args=_node.remaining_args)
+                      spinning_executor=spinning_executor, remaining_args=_node.remaining_args)
 
 __all__ = [
     'DurabilityPolicy', 'Duration', 'ExternalShutdownException', 'FloatingPointRange', 'HistoryPolicy',
     'IntegerRange', 'InvalidParameterValueException', 'Node', 'Parameter', 'ParameterDescriptor', 'QoSProfile',
-    'ReliabilityPolicy', 'SetParametersResult', 'SingleThreadedExecutor', 'Time', 'message', 'qos_profile_sensor_data',
+    'ReliabilityPolicy', 'SetParametersResult', 'SingleThreadedExecutor', 'SubscriptionEventCallbacks', 'Time',
+    'message', 'qos_profile_sensor_data',
     'qos_profile_system_default', 'ros',
 ]

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import importlib
 import time
+from collections.abc import Sequence
 from types import SimpleNamespace
 from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.duration import Duration
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -23,10 +25,17 @@ from rclpy.qos import (
     qos_profile_system_default,
 )
 from rclpy.signals import SignalHandlerOptions
+from rclpy.subscription import Subscription
 from rclpy.time import Time
 from rclpy.utilities import remove_ros_args
 
 from shark_backend.interrupts import GATE
+
+try:
+    # rclpy's executor in C++, backported to Jazzy as experimental (rclpy 7.1); older Jazzy syncs lack it.
+    from rclpy.experimental import EventsExecutor
+except ImportError:
+    EventsExecutor = None
 
 _SPIN_WAIT_S = 0.05  # the longest a pending Ctrl-C waits for spin to notice it
 
@@ -45,6 +54,32 @@ def init(*, args: list[str] | None = None, context: Any = None, domain_id: int |
                else signal_handler_options)
     if signal_handler_options is None:
         GATE.install()
+
+
+def spinning_executor(nodes: Sequence[Node] = (), context: Any = None) -> Any:
+    """The executor run_nodes (the nodes' main) spins ``nodes`` on: rclpy's EventsExecutor where it serves them.
+
+    SingleThreadedExecutor gathers every entity of every node into a new wait set, in Python, on each
+    spin. sim_node has 15 publishers, each with its QoS event handlers, and the parameter services:
+    that gathering was 62 % of a free-running sim_node (py-spy). The events executor is told by the
+    middleware what is ready (docs/benchmarks.md has the figures). It is experimental in Jazzy and
+    does not serve every node, so these get SingleThreadedExecutor: all nodes where this Jazzy lacks
+    it, and all nodes of a process where one of them runs on sim time (rclpy 7.1.11's timers fell
+    behind /clock: gait_node's setpoints missed sim_node's lockstep frames), has a subscription whose
+    callback takes the message info (a SystemError at its first message) or has a guard condition
+    (it takes none). A node that subscribes once spinning, as the recorder does, spins on ros.spin's
+    SingleThreadedExecutor instead.
+    """
+    if EventsExecutor is None or not all(_events_executor_serves(node) for node in nodes):
+        return SingleThreadedExecutor(context=context)
+    return EventsExecutor(context=context)
+
+
+def _events_executor_serves(node: Node) -> bool:
+    """Whether rclpy 7.1.11's EventsExecutor runs ``node`` as SingleThreadedExecutor does (spinning_executor)."""
+    message_only = Subscription.CallbackType.MessageOnly
+    return not (node.get_parameter('use_sim_time').value or any(True for _ in node.guards)
+                or any(subscription._callback_type != message_only for subscription in node.subscriptions))
 
 
 def spin(node: Node, executor: Any = None) -> None:
@@ -80,11 +115,12 @@ def spin_until_future_complete(node: Node, future: Any, executor: Any = None, ti
 
 ros = SimpleNamespace(init=init, ok=rclpy.ok, shutdown=rclpy.shutdown, try_shutdown=rclpy.try_shutdown,
                       spin=spin, spin_once=spin_once, spin_until_future_complete=spin_until_future_complete,
-                      remaining_args=lambda args=None: remove_ros_args(args))
+                      spinning_executor=spinning_executor, remaining_args=lambda args=None: remove_ros_args(args))
 
 __all__ = [
     'DurabilityPolicy', 'Duration', 'ExternalShutdownException', 'FloatingPointRange', 'HistoryPolicy',
     'IntegerRange', 'InvalidParameterValueException', 'Node', 'Parameter', 'ParameterDescriptor', 'QoSProfile',
-    'ReliabilityPolicy', 'SetParametersResult', 'SingleThreadedExecutor', 'Time', 'message', 'qos_profile_sensor_data',
+    'ReliabilityPolicy', 'SetParametersResult', 'SingleThreadedExecutor', 'SubscriptionEventCallbacks', 'Time',
+    'message', 'qos_profile_sensor_data',
     'qos_profile_system_default', 'ros',
 ]

@@ -3,8 +3,9 @@
 Without ROS this stands in for ``ros2 bag record -s mcap``. It discovers topics as
 writers appear, subscribes to each raw (CDR bytes, no decoding) with the QoS its
 writers offer and a deep history so bursts are not lost, and writes each message
-with receive time as log time and send time as publish time. On SIGINT it closes
-the bag (summary and metadata.yaml); a bag left by a killed recorder is readable up
+with receive time as log time and send time as publish time. On SIGINT it first
+takes what has arrived (until nothing has for DRAIN_QUIET_S, at most DRAIN_LIMIT_S),
+then closes the bag (summary and metadata.yaml); a bag left by a killed recorder is readable up
 to its last complete chunk and ``shark-bag-repair`` makes it whole. A folder that
 cannot be written is an error at start; a write that fails (a full disk) is
 reported when it happens and ends the recording with a non-zero exit.
@@ -26,6 +27,7 @@ from shark_backend import (
     ParameterDescriptor,
     QoSProfile,
     ReliabilityPolicy,
+    SubscriptionEventCallbacks,
     message,
     request_stop,
     ros,
@@ -35,6 +37,16 @@ from shark_bag.errors import BagError
 from shark_types import rihs01_text, ros2_msgdef, type_hash, typestore
 
 HISTORY_DEPTH = 10_000  # per topic: 100 ms at 100k messages/s, more than a chunk write or a GC pause takes
+# rclpy's default event callbacks (a warning on an incompatible QoS or type) are waitables that its executor
+# walks on every spin, two a topic. With 20 topics they held the recorder under rclpy below what sim_node sends
+# once it spins on the events executor, and it lost messages (shark-sweep's second case). The recorder
+# subscribes with each topic's type and the QoS its writers offer; the DDS backend raises no such events.
+NO_QOS_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
+# On SIGINT, what is already in the reader's history is taken before the bag closes: a launcher stops the
+# whole graph at once, and a recorder behind its writers (rclpy's executor takes one message a spin) had lost
+# the last of them (shark-sweep's bags under rclpy: up to 1 % of the messages).
+DRAIN_QUIET_S = 0.2  # s with no message: what had arrived is in
+DRAIN_LIMIT_S = 2.0  # s at most, within the launcher's grace of 5 s
 
 
 def topic_type_hash(typename: str, reported: Iterable[object]) -> str:
@@ -72,6 +84,7 @@ class RecorderNode(Node):
         self._wanted = {t for t in self.get_parameter('topics').value if t}
         self.bag: BagWriter = create_bag(Path(output), int(self.get_parameter('chunk_size').value))
         self.failed = False
+        self.written = 0
         self._records: dict[str, TopicRecord] = {}
         self._unknown: set[str] = set()  # topics of types the typestore lacks, each reported once
         self.create_timer(0.2, self._discover)
@@ -106,7 +119,8 @@ class RecorderNode(Node):
             qos = QoSProfile(depth=HISTORY_DEPTH,
                              reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
-            self.create_subscription(message(typename), topic, self._writer_for(record), qos, raw=True)
+            self.create_subscription(message(typename), topic, self._writer_for(record), qos,
+                                     event_callbacks=NO_QOS_EVENTS, raw=True)
 
     def _writer_for(self, record: TopicRecord) -> Any:
         def write(data: bytes, info: dict[str, int]) -> None:
@@ -114,11 +128,22 @@ class RecorderNode(Node):
                 return
             try:
                 self.bag.write(record, data, info['received_timestamp'], info['source_timestamp'])
+                self.written += 1
             except BagError as err:
                 self.failed = True
                 self.get_logger().fatal(f'recording stopped: {err}')
                 request_stop()
         return write
+
+    def drain(self) -> None:
+        """Take what has arrived, until nothing has for DRAIN_QUIET_S (s) or DRAIN_LIMIT_S (s) have passed."""
+        now = time.monotonic()
+        end, quiet_since, seen = now + DRAIN_LIMIT_S, now, self.written
+        while not self.failed and now < end and now - quiet_since < DRAIN_QUIET_S:
+            ros.spin_once(self, timeout_sec=0.01)
+            now = time.monotonic()
+            if self.written != seen:
+                seen, quiet_since = self.written, now
 
     def close(self) -> None:
         """Finish the bag with its summary and metadata.yaml."""
@@ -134,7 +159,10 @@ def main(args: list[str] | None = None) -> int:
     status = 0
     try:
         node = RecorderNode()
-        ros.spin(node)
+        try:
+            ros.spin(node)
+        except KeyboardInterrupt:
+            node.drain()  # a second signal ends the drain too
     except BagError as err:
         print(f'recorder_node: {err}', file=sys.stderr)
         status = 2

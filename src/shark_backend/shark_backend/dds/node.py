@@ -62,6 +62,7 @@ from shark_backend.dds.qos import (
     DurabilityPolicy,
     QoSProfile,
     ReliabilityPolicy,
+    SubscriptionEventCallbacks,
     as_profile,
     qos_profile_clock,
     qos_profile_discovery_info,
@@ -583,7 +584,9 @@ class Node:
         return publisher
 
     def create_subscription(self, msg_type: type, topic: str, callback: Callable[[Any], None],
-                            qos_profile: QoSProfile | int, *, raw: bool = False) -> Subscription:
+                            qos_profile: QoSProfile | int, *, event_callbacks: SubscriptionEventCallbacks | None = None,
+                            raw: bool = False) -> Subscription:
+        """Call ``callback`` with each message on ``topic`` (``raw``: its CDR bytes); no QoS events are raised."""
         subscription = Subscription(self, msg_type, self.resolve_topic_name(topic), callback,
                                     as_profile(qos_profile), raw)
         self.subscriptions.append(subscription)

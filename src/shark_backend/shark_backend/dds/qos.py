@@ -76,6 +76,17 @@ qos_profile_parameters = QoSProfile(depth=1000)
 qos_profile_parameter_events = QoSProfile(depth=1000)
 
 
+@dataclass(frozen=True, kw_only=True)
+class SubscriptionEventCallbacks:
+    """rclpy's container of a subscription's QoS event callbacks, as far as this backend has them.
+
+    This backend raises no QoS events (rclpy's default callbacks warn of an incompatible QoS or
+    type), so it takes no callbacks, and ``use_default_callbacks`` changes nothing here.
+    """
+
+    use_default_callbacks: bool = True
+
+
 def as_profile(qos: QoSProfile | int) -> QoSProfile:
     """rclpy accepts a bare depth where a profile is expected."""
     if isinstance(qos, int):
