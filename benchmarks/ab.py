@@ -34,8 +34,12 @@ for _line in _sys.stdin:
 
 
 def pythonpath(checkout: Path) -> str:
-    """A PYTHONPATH that imports ``checkout``'s packages (its ``src/<pkg>``) before any installed ones."""
-    return os.pathsep.join(str(checkout / 'src' / package) for package in PACKAGES)
+    """A PYTHONPATH that imports ``checkout``'s packages (its ``src/<pkg>``) before any installed ones.
+
+    What PYTHONPATH held already follows them: under a sourced ROS 2, rclpy and the built messages.
+    """
+    inherited = [entry for entry in os.environ.get('PYTHONPATH', '').split(os.pathsep) if entry]
+    return os.pathsep.join([*(str(checkout / 'src' / package) for package in PACKAGES), *inherited])
 
 
 def checkouts_parser(doc: str, runs: int, after: str = 'the checkout to compare with it') -> argparse.ArgumentParser:

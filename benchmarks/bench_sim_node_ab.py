@@ -15,6 +15,11 @@ alternating the two checkouts (the order turned about each run) exposes both to 
 same load; the ratio within each pair, its median and quartiles, is the figure to
 read. The wall-clock factor is printed too, for a quiet machine. Both checkouts must
 have the sim_node split (9a12704) or later.
+
+The node spins on the executor its checkout's ``ros.spin`` gives it (``ros.spinning_executor``,
+or a SingleThreadedExecutor before it). Run from a shell with ROS 2 Jazzy sourced, both
+checkouts run under rclpy (the subscriber too), which is how the executors are compared;
+``--no-subscriber`` leaves the subscriber out, for the node alone.
 """
 
 from __future__ import annotations
@@ -31,18 +36,22 @@ from ab import checkouts_parser, pythonpath
 
 CHILD = '''
 import sys, time
-from shark_backend import ros
+from shark_backend import SingleThreadedExecutor, ros
 from shark_sim.sim_node import SimNode
 seconds = float(sys.argv[1])
 ros.init(args=['sim_node', '--ros-args', '-p', 'real_time:=false', '-p', 'start_delay:=2.0'])
 node = SimNode()
+choose = getattr(ros, 'spinning_executor', None)
+executor = choose([node]) if choose else SingleThreadedExecutor()
+executor.add_node(node)
 while node.sim_time < 1.0:
-    ros.spin_once(node, timeout_sec=0.01)
+    executor.spin_once(timeout_sec=0.01)
 cpu, thread, wall, start = time.process_time(), time.thread_time(), time.monotonic(), node.sim_time
 while node.sim_time < start + seconds:
-    ros.spin_once(node, timeout_sec=0.01)
+    executor.spin_once(timeout_sec=0.01)
 sim = node.sim_time - start
 print(sim / (time.process_time() - cpu), sim / (time.thread_time() - thread), sim / (time.monotonic() - wall))
+executor.shutdown()
 node.destroy_node()
 ros.try_shutdown()
 '''
@@ -72,18 +81,19 @@ ros.try_shutdown()
 '''
 
 
-def node_factors(checkout: Path, seconds: float) -> tuple[float, float, float]:
+def node_factors(checkout: Path, seconds: float, subscribed: bool = True) -> tuple[float, float, float]:
     """Sim seconds per CPU second (process, main thread) and per wall second of one run of ``checkout``'s sim_node."""
     here = Path(__file__).resolve().parent.parent
     subscriber = subprocess.Popen([sys.executable, '-c', SUBSCRIBER, str(seconds * 2 + 60)],
-                                  env={**os.environ, 'PYTHONPATH': pythonpath(here)}, cwd=here)
+                                  env={**os.environ, 'PYTHONPATH': pythonpath(here)}, cwd=here) if subscribed else None
     try:
         time.sleep(1.0)
         done = subprocess.run([sys.executable, '-c', CHILD, str(seconds)], env={**os.environ, 'PYTHONPATH': pythonpath(
             checkout)}, cwd=checkout, capture_output=True, text=True, timeout=seconds * 10 + 120, check=True)
     finally:
-        subscriber.send_signal(signal.SIGINT)
-        subscriber.wait(10)
+        if subscriber is not None:
+            subscriber.send_signal(signal.SIGINT)
+            subscriber.wait(10)
     process, thread, wall = (float(word) for word in done.stdout.split()[-3:])
     return process, thread, wall
 
@@ -91,12 +101,13 @@ def node_factors(checkout: Path, seconds: float) -> tuple[float, float, float]:
 def main() -> int:
     parser = checkouts_parser(__doc__, 5)
     parser.add_argument('--seconds', type=float, default=20.0, help='sim seconds timed in each run')
+    parser.add_argument('--no-subscriber', action='store_true', help='time the node with nothing subscribed')
     args = parser.parse_args()
     results: dict[str, list[tuple[float, float, float]]] = {'before': [], 'after': []}
     for run in range(args.runs):
         names = list(results) if run % 2 == 0 else list(reversed(results))  # the order turned about each run
         for name in names:
-            results[name].append(node_factors(getattr(args, name).resolve(), args.seconds))
+            results[name].append(node_factors(getattr(args, name).resolve(), args.seconds, not args.no_subscriber))
             process, thread, wall = results[name][-1]
             print(f'run {run + 1}/{args.runs} {name}: {process:.1f} sim s per CPU s (main thread {thread:.1f}), '
                   f'{wall:.1f}x wall', flush=True)
