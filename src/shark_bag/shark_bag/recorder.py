@@ -45,7 +45,7 @@ NO_QOS_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
 # On SIGINT, what is already in the reader's history is taken before the bag closes: a launcher stops the
 # whole graph at once, and a recorder behind its writers (rclpy's executor takes one message a spin) had lost
 # the last of them (shark-sweep's bags under rclpy: up to 1 % of the messages).
-DRAIN_QUIET_S = 0.2  # s with no message: what had arrived is in
+DRAIN_QUIET_S = 0.05  # s with no message: what had arrived is in (a backlog is taken without a pause)
 DRAIN_LIMIT_S = 2.0  # s at most, within the launcher's grace of 5 s
 
 
