@@ -77,7 +77,7 @@ def spinning_executor(nodes: Sequence[Node] = (), context: Any = None) -> Any:
 
 def _events_executor_serves(node: Node) -> bool:
     """Whether rclpy 7.1.11's EventsExecutor runs ``node`` as SingleThreadedExecutor does (spinning_executor)."""
-    message_only = Subscription.CallbackType.MessageOnly
+    message_only = Subscription.CallbackType.MessageOnly  # rclpy's executors read _callback_type too
     return not (node.get_parameter('use_sim_time').value or any(True for _ in node.guards)
                 or any(subscription._callback_type != message_only for subscription in node.subscriptions))
 

@@ -44,7 +44,7 @@ HISTORY_DEPTH = 10_000  # per topic: 100 ms at 100k messages/s, more than a chun
 NO_QOS_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
 # On SIGINT, what is already in the reader's history is taken before the bag closes: a launcher stops the
 # whole graph at once, and a recorder behind its writers (rclpy's executor takes one message a spin) had lost
-# the last of them (shark-sweep's bags under rclpy: up to 1 % of the messages).
+# the last of them (shark-sweep's bags under rclpy: 0.1 % of the messages, 9 % once sim_node ran faster).
 DRAIN_QUIET_S = 0.05  # s with no message: what had arrived is in (a backlog is taken without a pause)
 DRAIN_LIMIT_S = 2.0  # s at most, within the launcher's grace of 5 s
 
