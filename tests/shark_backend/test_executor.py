@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import Any
 
 import pytest
 
@@ -74,11 +75,14 @@ def test_one_executor_runs_both_nodes_callbacks(ros_init: Callable[..., None]) -
     asker.destroy_node()
 
 
-def test_spin_with_an_executor_spins_its_other_nodes_too(ros_init: Callable[..., None]) -> None:
+@pytest.mark.parametrize('choose', [lambda nodes: SingleThreadedExecutor(), ros.spinning_executor],
+                         ids=['single_threaded', 'spinning_executor'])
+def test_spin_with_an_executor_spins_its_other_nodes_too(ros_init: Callable[..., None],
+                                                         choose: Callable[[list[Node]], Any]) -> None:
     ros_init()
     answerer = Answerer()
     asker = Asker()
-    executor = SingleThreadedExecutor()
+    executor = choose([asker, answerer])  # run_nodes' choice, or the one the caller made
     executor.add_node(answerer)
     asker.create_timer(0.01, lambda: request_stop() if len(asker.answers) >= 3 else None)
     stopper = answerer.create_timer(20.0, request_stop)  # bounds the test if the answers never come
@@ -129,22 +133,6 @@ def test_run_nodes_builds_in_order_and_destroys_last_to_first(dds_env: dict[str,
     assert run_nodes([recorded(StoppingAsker), recorded(Answerer)], ['test', '--ros-args']) == 0
     assert events == ['built asker', 'built answerer', 'destroy answerer ok=True', 'destroy asker ok=True']
     assert not ros.ok(), 'the context is shut down after the nodes'
-
-
-def test_the_spinning_executor_runs_every_node_added(ros_init: Callable[..., None]) -> None:
-    ros_init()
-    asker, answerer = Asker(), Answerer()
-    executor = ros.spinning_executor([asker, answerer])
-    executor.add_node(answerer)
-    asker.create_timer(0.01, lambda: request_stop() if len(asker.answers) >= 3 else None)
-    stopper = answerer.create_timer(20.0, request_stop)  # bounds the test if the answers never come
-    ros.spin(asker, executor)
-    executor.shutdown()
-    assert asker.answers[:3] == [1001, 1002, 1003]
-    assert answerer.heard[:3] == [1, 2, 3]
-    answerer.destroy_timer(stopper)
-    answerer.destroy_node()
-    asker.destroy_node()
 
 
 @pytest.mark.skipif(BACKEND != 'rclpy', reason='the choice between rclpy executors')
