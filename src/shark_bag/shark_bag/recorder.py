@@ -84,7 +84,6 @@ class RecorderNode(Node):
         self._wanted = {t for t in self.get_parameter('topics').value if t}
         self.bag: BagWriter = create_bag(Path(output), int(self.get_parameter('chunk_size').value))
         self.failed = False
-        self.written = 0
         self._records: dict[str, TopicRecord] = {}
         self._unknown: set[str] = set()  # topics of types the typestore lacks, each reported once
         self.create_timer(0.2, self._discover)
@@ -128,7 +127,6 @@ class RecorderNode(Node):
                 return
             try:
                 self.bag.write(record, data, info['received_timestamp'], info['source_timestamp'])
-                self.written += 1
             except BagError as err:
                 self.failed = True
                 self.get_logger().fatal(f'recording stopped: {err}')
@@ -138,12 +136,13 @@ class RecorderNode(Node):
     def drain(self) -> None:
         """Take what has arrived, until nothing has for DRAIN_QUIET_S (s) or DRAIN_LIMIT_S (s) have passed."""
         now = time.monotonic()
-        end, quiet_since, seen = now + DRAIN_LIMIT_S, now, self.written
+        end, quiet_since, seen = now + DRAIN_LIMIT_S, now, self.bag.message_count()
         while not self.failed and now < end and now - quiet_since < DRAIN_QUIET_S:
             ros.spin_once(self, timeout_sec=0.01)
             now = time.monotonic()
-            if self.written != seen:
-                seen, quiet_since = self.written, now
+            written = self.bag.message_count()
+            if written != seen:
+                seen, quiet_since = written, now
 
     def close(self) -> None:
         """Finish the bag with its summary and metadata.yaml."""
