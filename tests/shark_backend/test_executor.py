@@ -14,6 +14,7 @@ from shark_backend import (
     Parameter,
     QoSProfile,
     SingleThreadedExecutor,
+    Time,
     message,
     request_stop,
     ros,
@@ -21,7 +22,10 @@ from shark_backend import (
 )
 
 Int32 = message('std_msgs/msg/Int32')
+ClockMsg = message('rosgraph_msgs/msg/Clock')
 RELIABLE = QoSProfile(depth=10)
+FRAME_NS = 20_000_000  # the followers' timer period, as the servo frames': 50 Hz
+FRAMES = 50
 
 
 class Asker(Node):
@@ -135,6 +139,52 @@ def test_run_nodes_builds_in_order_and_destroys_last_to_first(dds_env: dict[str,
     assert not ros.ok(), 'the context is shut down after the nodes'
 
 
+class ClockSource(Node):
+    """/clock as sim_node free-running in lockstep publishes it: two ticks of 10 ms a callback, held at each frame
+    (FRAME_NS) until the follower has answered the frame."""
+
+    def __init__(self, answered: list[int]) -> None:
+        super().__init__('clock_source')
+        self.now_ns = 0
+        self._answered = answered
+        self._out = self.create_publisher(ClockMsg, '/clock', QoSProfile(depth=1))
+        self.create_timer(0.001, self._tick)
+
+    def _tick(self) -> None:
+        held = self.now_ns % FRAME_NS == 0 and self.now_ns > 0 and self._answered[-1:] != [self.now_ns]
+        if held or self.now_ns >= FRAMES * FRAME_NS:
+            return
+        for _ in range(2):
+            self.now_ns += FRAME_NS // 2
+            self._out.publish(ClockMsg(clock=Time(nanoseconds=self.now_ns).to_msg()))
+
+
+def sim_time_follower() -> tuple[Node, list[int]]:
+    """A node on sim time whose timer notes the sim time (ns) of each of its calls."""
+    follower = Node('follower')
+    follower.set_parameters([Parameter('use_sim_time', value=True)])
+    calls: list[int] = []
+    follower.create_timer(FRAME_NS * 1e-9, lambda: calls.append(follower.get_clock().now().nanoseconds))
+    return follower, calls
+
+
+def test_a_sim_time_timer_beside_its_clock_source_runs_once_at_each_frame(ros_init: Callable[..., None]) -> None:
+    ros_init()
+    follower, calls = sim_time_follower()
+    source = ClockSource(calls)
+    executor = ros.spinning_executor([source, follower])  # the one-process robot's case: its own clock source
+    executor.add_node(source)
+    executor.add_node(follower)
+    deadline = time.monotonic() + 20.0
+    while len(calls) < FRAMES and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    executor.shutdown()
+    assert calls == [FRAME_NS * (k + 1) for k in range(FRAMES)], \
+        'each frame once, at its own time: none run twice, none skipped, none late'
+    source.destroy_node()
+    follower.destroy_node()
+
+
 @pytest.mark.skipif(BACKEND != 'rclpy', reason='the choice between rclpy executors')
 def test_under_rclpy_nodes_spin_on_the_events_executor_where_it_serves_them(
         ros_init: Callable[..., None]) -> None:
@@ -149,11 +199,13 @@ def test_under_rclpy_nodes_spin_on_the_events_executor_where_it_serves_them(
     ros_init()
     asker, answerer = Asker(), Answerer()
     assert type(ros.spinning_executor([asker, answerer])).__name__ == expected
-    timed = Node('timed')
-    timed.set_parameters([Parameter('use_sim_time', value=True)])
-    assert isinstance(ros.spinning_executor([asker, timed]), rclpy.executors.SingleThreadedExecutor), \
-        'a node on sim time gets the executor whose timers follow /clock'
-    timed.destroy_node()
+    follower, calls = sim_time_follower()
+    assert isinstance(ros.spinning_executor([asker, follower]), rclpy.executors.SingleThreadedExecutor), \
+        'a node on sim time with its /clock from elsewhere gets the executor whose timers follow any /clock'
+    source = ClockSource(calls)
+    assert type(ros.spinning_executor([source, follower])).__name__ == expected, 'its clock source beside it'
+    source.destroy_node()
+    follower.destroy_node()
     listener = Node('listener')
     listener.create_subscription(Int32, 'question', lambda msg, info: None, RELIABLE)
     assert isinstance(ros.spinning_executor([listener]), rclpy.executors.SingleThreadedExecutor), \

@@ -64,21 +64,37 @@ def spinning_executor(nodes: Sequence[Node] = (), context: Any = None) -> Any:
     that gathering was 62 % of a free-running sim_node (py-spy). The events executor is told by the
     middleware what is ready (docs/benchmarks.md has the figures). It is experimental in Jazzy and
     does not serve every node, so these get SingleThreadedExecutor: all nodes where this Jazzy lacks
-    it, and all nodes of a process where one of them runs on sim time (rclpy 7.1.11's timers fell
-    behind /clock: gait_node's setpoints missed sim_node's lockstep frames), has a subscription whose
-    callback takes the message info (a SystemError at its first message) or has a guard condition
-    (it takes none). A node that subscribes once spinning, as the recorder does, spins on ros.spin's
-    SingleThreadedExecutor instead.
+    it, and all nodes of a process where one of them has a subscription whose callback takes the
+    message info (a SystemError at its first message), has a guard condition (it takes none), or runs
+    on sim time with its /clock from another process (below). A node that subscribes once spinning,
+    as the recorder does, spins on ros.spin's SingleThreadedExecutor instead.
+
+    rclpy 7.1.11's events executor looks at a sim-time timer again on each /clock jump, and one jump
+    that comes while an earlier one waits in its queue sends the timer off twice: it runs again at
+    the same time and skips its next period. /clock from another process arrives whenever it
+    arrives, and gait_node's setpoints then missed sim_node's lockstep frames. /clock from a node of
+    the same executor is delivered while that node's callback runs, and the clock subscription
+    keeps one message (depth 1), so each callback makes one jump; lockstep holds the clock at each
+    frame until the frame's timers have run. So a process with its own clock source, as the
+    one-process robot is, spins on the events executor.
     """
-    if EventsExecutor is None or not all(_events_executor_serves(node) for node in nodes):
+    clock_here = any(_publishes_clock(node) for node in nodes)
+    if EventsExecutor is None or not all(_events_executor_serves(node, clock_here) for node in nodes):
         return SingleThreadedExecutor(context=context)
     return EventsExecutor(context=context)
 
 
-def _events_executor_serves(node: Node) -> bool:
-    """Whether rclpy 7.1.11's EventsExecutor runs ``node`` as SingleThreadedExecutor does (spinning_executor)."""
+def _publishes_clock(node: Node) -> bool:
+    """Whether ``node`` publishes the /clock that the process's nodes on sim time follow."""
+    return any(publisher.topic_name == '/clock' for publisher in node.publishers)
+
+
+def _events_executor_serves(node: Node, clock_here: bool) -> bool:
+    """Whether rclpy 7.1.11's EventsExecutor runs ``node`` as SingleThreadedExecutor does (spinning_executor);
+    ``clock_here``: a node of the same executor publishes /clock."""
     message_only = Subscription.CallbackType.MessageOnly  # rclpy's executors read _callback_type too
-    return not (node.get_parameter('use_sim_time').value or any(True for _ in node.guards)
+    on_remote_clock = node.get_parameter('use_sim_time').value and not clock_here
+    return not (on_remote_clock or any(True for _ in node.guards)
                 or any(subscription._callback_type != message_only for subscription in node.subscriptions))
 
 
