@@ -139,6 +139,57 @@ def test_run_nodes_builds_in_order_and_destroys_last_to_first(dds_env: dict[str,
     assert not ros.ok(), 'the context is shut down after the nodes'
 
 
+@pytest.mark.parametrize('raw', [False, True], ids=['messages', 'raw'])
+def test_a_callback_takes_the_backlog_waiting_on_its_topic(ros_init: Callable[..., None], raw: bool) -> None:
+    ros_init()
+    sender, receiver = Node('sender'), Node('receiver')
+    out = sender.create_publisher(Int32, 'backlog', QoSProfile(depth=100))
+    taken: list[tuple[Any, dict[str, int]]] = []
+    per_call: list[int] = []
+
+    def on_message(msg: Any, info: dict[str, int]) -> None:
+        more = ros.take_waiting(subscription, 5)
+        per_call.append(1 + len(more))
+        taken.extend([(msg, info), *more])
+
+    subscription = receiver.create_subscription(Int32, 'backlog', on_message, QoSProfile(depth=100), raw=raw)
+    deadline = time.monotonic() + 20.0
+    while out.get_subscription_count() == 0 and time.monotonic() < deadline:
+        ros.spin_once(sender, timeout_sec=0.05)
+    for k in range(50):
+        out.publish(Int32(data=k))
+    while len(taken) < 50 and time.monotonic() < deadline:
+        ros.spin_once(receiver, timeout_sec=0.05)
+    values = [int.from_bytes(msg[4:8], 'little') if raw else int(msg.data) for msg, _ in taken]
+    assert values == list(range(50)), 'the backlog once, in order, the callback\'s own message first'
+    assert all(0 < info['source_timestamp'] <= info['received_timestamp'] for _, info in taken)
+    assert max(per_call) <= 6, 'at most the limit beside the message the callback was given'
+    assert ros.take_waiting(subscription, 5) == [], 'nothing left'
+    receiver.destroy_node()
+    sender.destroy_node()
+
+
+def test_take_waiting_takes_at_most_its_limit_and_keeps_the_rest(ros_init: Callable[..., None]) -> None:
+    ros_init()
+    sender, receiver = Node('sender'), Node('receiver')
+    out = sender.create_publisher(Int32, 'backlog', QoSProfile(depth=100))
+    subscription = receiver.create_subscription(Int32, 'backlog', lambda msg: None, QoSProfile(depth=100))
+    deadline = time.monotonic() + 20.0
+    while out.get_subscription_count() == 0 and time.monotonic() < deadline:
+        ros.spin_once(sender, timeout_sec=0.05)
+    for k in range(12):
+        out.publish(Int32(data=k))
+    batches: list[list[int]] = []
+    while sum(map(len, batches)) < 12 and time.monotonic() < deadline:
+        batch = [int(msg.data) for msg, _ in ros.take_waiting(subscription, 5)]
+        if batch:
+            batches.append(batch)
+    assert [k for batch in batches for k in batch] == list(range(12))
+    assert all(len(batch) <= 5 for batch in batches)
+    receiver.destroy_node()
+    sender.destroy_node()
+
+
 class ClockSource(Node):
     """/clock as sim_node free-running in lockstep publishes it: two ticks of 10 ms a callback, held at each frame
     (FRAME_NS) until the follower has answered the frame."""

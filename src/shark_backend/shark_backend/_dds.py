@@ -34,10 +34,19 @@ def spinning_executor(nodes: Sequence[Node] = (), context: Any = None) -> Single
     return SingleThreadedExecutor(context=context)
 
 
+def take_waiting(subscription: _node.Subscription, limit: int) -> list[tuple[Any, dict[str, int]]]:
+    """What else waits on ``subscription``, taken now, at most ``limit``: (message, message info) pairs, each
+    message as the subscription's callback gets it (CDR bytes where it is raw). This backend's executor
+    hands a callback all that waited when it woke; what came since waits here."""
+    return [(data if subscription.raw else subscription.deserialize(data), info)
+            for data, info in subscription.take(limit)]
+
+
 ros = SimpleNamespace(init=_node.init, ok=_node.ok, shutdown=_node.shutdown, try_shutdown=_node.try_shutdown,
                       spin=_node.spin, spin_once=_node.spin_once,
                       spin_until_future_complete=_node.spin_until_future_complete,
-                      spinning_executor=spinning_executor, remaining_args=_node.remaining_args)
+                      spinning_executor=spinning_executor, take_waiting=take_waiting,
+                      remaining_args=_node.remaining_args)
 
 __all__ = [
     'DurabilityPolicy', 'Duration', 'ExternalShutdownException', 'FloatingPointRange', 'HistoryPolicy',

@@ -98,6 +98,23 @@ def _events_executor_serves(node: Node, clock_here: bool) -> bool:
                 or any(subscription._callback_type != message_only for subscription in node.subscriptions))
 
 
+def take_waiting(subscription: Subscription, limit: int) -> list[tuple[Any, dict[str, int]]]:
+    """What else waits on ``subscription``, taken now, at most ``limit``: (message, message info) pairs, each
+    message as the subscription's callback gets it (CDR bytes where it is raw).
+
+    For a callback that takes a topic's backlog at once: rclpy's SingleThreadedExecutor hands a callback
+    one message per pass of its wait loop, with a task around each (about 0.1 ms a message under rclpy 7.1.11).
+    """
+    taken: list[tuple[Any, dict[str, int]]] = []
+    with subscription.handle:
+        while len(taken) < limit:
+            got = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+            if got is None:
+                break
+            taken.append((got[0], got[1]))
+    return taken
+
+
 def spin(node: Node, executor: Any = None) -> None:
     """rclpy.spin, ending between callbacks on Ctrl-C or request_stop() with the context still valid."""
     own = executor is None
@@ -131,7 +148,8 @@ def spin_until_future_complete(node: Node, future: Any, executor: Any = None, ti
 
 ros = SimpleNamespace(init=init, ok=rclpy.ok, shutdown=rclpy.shutdown, try_shutdown=rclpy.try_shutdown,
                       spin=spin, spin_once=spin_once, spin_until_future_complete=spin_until_future_complete,
-                      spinning_executor=spinning_executor, remaining_args=lambda args=None: remove_ros_args(args))
+                      spinning_executor=spinning_executor, take_waiting=take_waiting,
+                      remaining_args=lambda args=None: remove_ros_args(args))
 
 __all__ = [
     'DurabilityPolicy', 'Duration', 'ExternalShutdownException', 'FloatingPointRange', 'HistoryPolicy',

@@ -42,6 +42,9 @@ HISTORY_DEPTH = 10_000  # per topic: 100 ms at 100k messages/s, more than a chun
 # once it spins on the events executor, and it lost messages (shark-sweep's second case). The recorder
 # subscribes with each topic's type and the QoS its writers offer; the DDS backend raises no such events.
 NO_QOS_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
+# Each callback also takes what else waits on its topic (ros.take_waiting): rclpy's SingleThreadedExecutor hands
+# a callback one message per pass, and at about 0.1 ms a message the recorder took a core of two in the main job
+# under rclpy, beside the robot it records (docs/benchmarks.md).
 # On SIGINT, what is already in the reader's history is taken before the bag closes: a launcher stops the
 # whole graph at once, and a recorder behind its writers (rclpy's executor takes one message a spin) had lost
 # the last of them (shark-sweep's bags under rclpy: 0.1 % of the messages, 9 % once sim_node ran faster).
@@ -85,6 +88,7 @@ class RecorderNode(Node):
         self.bag: BagWriter = create_bag(Path(output), int(self.get_parameter('chunk_size').value))
         self.failed = False
         self._records: dict[str, TopicRecord] = {}
+        self._recorded_subscriptions: dict[str, Any] = {}
         self._unknown: set[str] = set()  # topics of types the typestore lacks, each reported once
         self.create_timer(0.2, self._discover)
         self.get_logger().info(f'recording into {output}')
@@ -118,15 +122,18 @@ class RecorderNode(Node):
             qos = QoSProfile(depth=HISTORY_DEPTH,
                              reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
-            self.create_subscription(message(typename), topic, self._writer_for(record), qos,
-                                     event_callbacks=NO_QOS_EVENTS, raw=True)
+            self._recorded_subscriptions[topic] = self.create_subscription(
+                message(typename), topic, self._writer_for(record, topic), qos, event_callbacks=NO_QOS_EVENTS,
+                raw=True)
 
-    def _writer_for(self, record: TopicRecord) -> Any:
+    def _writer_for(self, record: TopicRecord, topic: str) -> Any:
         def write(data: bytes, info: dict[str, int]) -> None:
             if self.failed:
                 return
             try:
                 self.bag.write(record, data, info['received_timestamp'], info['source_timestamp'])
+                for more, more_info in ros.take_waiting(self._recorded_subscriptions[topic], HISTORY_DEPTH):
+                    self.bag.write(record, more, more_info['received_timestamp'], more_info['source_timestamp'])
             except BagError as err:
                 self.failed = True
                 self.get_logger().fatal(f'recording stopped: {err}')

@@ -348,15 +348,16 @@ class Subscription:
         # rclpy passes the message info (timestamps) to callbacks that take a second argument.
         self.with_info = len(inspect.signature(callback).parameters) >= 2
 
-    def _take_raw(self) -> list[Any]:
-        got = ddspy_take(self._ref, _ANY, self._batch)
+    def _take_raw(self, limit: int | None = None) -> list[Any]:
+        got = ddspy_take(self._ref, _ANY, self._batch if limit is None else limit)
         if isinstance(got, int):
             raise BackendError(f'take on {self.topic_name} failed with DDS return code {got}')
         return got
 
-    def take(self) -> list[tuple[bytes, dict[str, int]]]:
-        """Raw samples waiting: CDR bytes and rclpy's message info (source and receive time, ns)."""
-        got = self._take_raw()
+    def take(self, limit: int | None = None) -> list[tuple[bytes, dict[str, int]]]:
+        """Raw samples waiting (at most ``limit``, else a batch): CDR bytes and rclpy's message info (source and
+        receive time, ns)."""
+        got = self._take_raw(limit)
         received = time.time_ns()
         return [(data, {'source_timestamp': info.source_timestamp, 'received_timestamp': received})
                 for data, info in got if info.valid_data]
