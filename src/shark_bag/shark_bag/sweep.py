@@ -92,9 +92,10 @@ def _check_running(graph: Graph, bag: Path) -> None:
 
 def run_case(bag: Path, params_file: Path, frequency: float, offset: float, fin: float, duration: float,
              commander: Commander, env: dict[str, str]) -> None:
-    """One case through the graph, recorded into ``bag``."""
+    """One case through the graph, recorded into ``bag``; the robot's three nodes as one process, as the main job
+    runs them (the same bytes as three, in less time)."""
     recorder = NodeProcess('recorder_node', 'shark_bag.recorder', ('-p', f'output:={bag}'), sim_time=False)
-    graph = Graph([recorder, *NODES], params_file, True, env)
+    graph = Graph([recorder, *NODES], params_file, True, env, one_process=True)
     node, now, command_type = commander.node, commander.now, commander.command_type
     now.clear()
     commander.setpoints = 0
