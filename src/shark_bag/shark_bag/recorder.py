@@ -131,9 +131,9 @@ class RecorderNode(Node):
             if self.failed:
                 return
             try:
-                self.bag.write(record, data, info['received_timestamp'], info['source_timestamp'])
-                for more, more_info in ros.take_waiting(self._recorded_subscriptions[topic], HISTORY_DEPTH):
-                    self.bag.write(record, more, more_info['received_timestamp'], more_info['source_timestamp'])
+                waiting = ros.take_waiting(self._recorded_subscriptions[topic], HISTORY_DEPTH)
+                for raw, raw_info in [(data, info), *waiting]:
+                    self.bag.write(record, raw, raw_info['received_timestamp'], raw_info['source_timestamp'])
             except BagError as err:
                 self.failed = True
                 self.get_logger().fatal(f'recording stopped: {err}')
