@@ -139,11 +139,23 @@ def test_run_nodes_builds_in_order_and_destroys_last_to_first(dds_env: dict[str,
     assert not ros.ok(), 'the context is shut down after the nodes'
 
 
+def backlog(count: int, callback: Callable[..., None], raw: bool = False) -> tuple[Node, Node, Any]:
+    """A sender and a receiver of ``count`` numbers (0, 1, ...) on 'backlog', sent once matched and not yet
+    taken: the two nodes and the receiver's subscription, which calls ``callback``."""
+    sender, receiver = Node('sender'), Node('receiver')
+    out = sender.create_publisher(Int32, 'backlog', QoSProfile(depth=100))
+    subscription = receiver.create_subscription(Int32, 'backlog', callback, QoSProfile(depth=100), raw=raw)
+    deadline = time.monotonic() + 20.0
+    while out.get_subscription_count() == 0 and time.monotonic() < deadline:
+        ros.spin_once(sender, timeout_sec=0.05)
+    for k in range(count):
+        out.publish(Int32(data=k))
+    return sender, receiver, subscription
+
+
 @pytest.mark.parametrize('raw', [False, True], ids=['messages', 'raw'])
 def test_a_callback_takes_the_backlog_waiting_on_its_topic(ros_init: Callable[..., None], raw: bool) -> None:
     ros_init()
-    sender, receiver = Node('sender'), Node('receiver')
-    out = sender.create_publisher(Int32, 'backlog', QoSProfile(depth=100))
     taken: list[tuple[Any, dict[str, int]]] = []
     per_call: list[int] = []
 
@@ -152,12 +164,8 @@ def test_a_callback_takes_the_backlog_waiting_on_its_topic(ros_init: Callable[..
         per_call.append(1 + len(more))
         taken.extend([(msg, info), *more])
 
-    subscription = receiver.create_subscription(Int32, 'backlog', on_message, QoSProfile(depth=100), raw=raw)
+    sender, receiver, subscription = backlog(50, on_message, raw)
     deadline = time.monotonic() + 20.0
-    while out.get_subscription_count() == 0 and time.monotonic() < deadline:
-        ros.spin_once(sender, timeout_sec=0.05)
-    for k in range(50):
-        out.publish(Int32(data=k))
     while len(taken) < 50 and time.monotonic() < deadline:
         ros.spin_once(receiver, timeout_sec=0.05)
     values = [int.from_bytes(msg[4:8], 'little') if raw else int(msg.data) for msg, _ in taken]
@@ -171,14 +179,8 @@ def test_a_callback_takes_the_backlog_waiting_on_its_topic(ros_init: Callable[..
 
 def test_take_waiting_takes_at_most_its_limit_and_keeps_the_rest(ros_init: Callable[..., None]) -> None:
     ros_init()
-    sender, receiver = Node('sender'), Node('receiver')
-    out = sender.create_publisher(Int32, 'backlog', QoSProfile(depth=100))
-    subscription = receiver.create_subscription(Int32, 'backlog', lambda msg: None, QoSProfile(depth=100))
+    sender, receiver, subscription = backlog(12, lambda msg: None)
     deadline = time.monotonic() + 20.0
-    while out.get_subscription_count() == 0 and time.monotonic() < deadline:
-        ros.spin_once(sender, timeout_sec=0.05)
-    for k in range(12):
-        out.publish(Int32(data=k))
     batches: list[list[int]] = []
     while sum(map(len, batches)) < 12 and time.monotonic() < deadline:
         batch = [int(msg.data) for msg, _ in ros.take_waiting(subscription, 5)]
