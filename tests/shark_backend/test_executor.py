@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import signal
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 from typing import Any
@@ -10,6 +13,7 @@ import pytest
 
 from shark_backend import (
     BACKEND,
+    DurabilityPolicy,
     Node,
     Parameter,
     QoSProfile,
@@ -18,14 +22,18 @@ from shark_backend import (
     message,
     request_stop,
     ros,
+    run_node,
     run_nodes,
 )
 
 Int32 = message('std_msgs/msg/Int32')
+Int64 = message('std_msgs/msg/Int64')
 ClockMsg = message('rosgraph_msgs/msg/Clock')
 RELIABLE = QoSProfile(depth=10)
 FRAME_NS = 20_000_000  # the followers' timer period, as the servo frames': 50 Hz
 FRAMES = 50
+# Kept for a reader that matches late: a frame answered before the clock source heard the follower still counts.
+ANSWERS = QoSProfile(depth=FRAMES, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class Asker(Node):
@@ -154,7 +162,9 @@ def backlog(count: int, callback: Callable[..., None], raw: bool = False) -> tup
 
 
 @pytest.mark.parametrize('raw', [False, True], ids=['messages', 'raw'])
-def test_a_callback_takes_the_backlog_waiting_on_its_topic(ros_init: Callable[..., None], raw: bool) -> None:
+@pytest.mark.parametrize('own_executor', [False, True], ids=['spin_once', 'spinning_executor'])
+def test_a_callback_takes_the_backlog_waiting_on_its_topic(ros_init: Callable[..., None], raw: bool,
+                                                            own_executor: bool) -> None:
     ros_init()
     taken: list[tuple[Any, dict[str, int]]] = []
     per_call: list[int] = []
@@ -165,9 +175,17 @@ def test_a_callback_takes_the_backlog_waiting_on_its_topic(ros_init: Callable[..
         taken.extend([(msg, info), *more])
 
     sender, receiver, subscription = backlog(50, on_message, raw)
+    executor = ros.spinning_executor([receiver]) if own_executor else None  # as ros.spin and run_nodes pick it
+    if executor is not None:
+        executor.add_node(receiver)
     deadline = time.monotonic() + 20.0
     while len(taken) < 50 and time.monotonic() < deadline:
-        ros.spin_once(receiver, timeout_sec=0.05)
+        if executor is None:
+            ros.spin_once(receiver, timeout_sec=0.05)
+        else:
+            executor.spin_once(timeout_sec=0.05)
+    if executor is not None:
+        executor.shutdown()
     values = [int.from_bytes(msg[4:8], 'little') if raw else int(msg.data) for msg, _ in taken]
     assert values == list(range(50)), 'the backlog once, in order, the callback\'s own message first'
     assert all(0 < info['source_timestamp'] <= info['received_timestamp'] for _, info in taken)
@@ -194,18 +212,24 @@ def test_take_waiting_takes_at_most_its_limit_and_keeps_the_rest(ros_init: Calla
 
 class ClockSource(Node):
     """/clock as sim_node free-running in lockstep publishes it: two ticks of 10 ms a callback, held at each frame
-    (FRAME_NS) until the follower has answered the frame."""
+    (FRAME_NS) until the follower has answered the frame on 'frame_done'; it starts once the follower is there
+    both ways, and stops the process once every frame is answered."""
 
-    def __init__(self, answered: list[int]) -> None:
+    def __init__(self) -> None:
         super().__init__('clock_source')
         self.now_ns = 0
-        self._answered = answered
+        self._answered: list[int] = []
         self._out = self.create_publisher(ClockMsg, '/clock', QoSProfile(depth=1))
+        self._done = self.create_subscription(Int64, 'frame_done', lambda msg: self._answered.append(int(msg.data)),
+                                              ANSWERS)
         self.create_timer(0.001, self._tick)
 
     def _tick(self) -> None:
+        if self._answered[-1:] == [FRAMES * FRAME_NS]:
+            request_stop()
         held = self.now_ns % FRAME_NS == 0 and self.now_ns > 0 and self._answered[-1:] != [self.now_ns]
-        if held or self.now_ns >= FRAMES * FRAME_NS:
+        if held or self.now_ns >= FRAMES * FRAME_NS or not (self._out.get_subscription_count()
+                                                            and self._done.get_publisher_count()):
             return
         for _ in range(2):
             self.now_ns += FRAME_NS // 2
@@ -213,28 +237,60 @@ class ClockSource(Node):
 
 
 def sim_time_follower() -> tuple[Node, list[int]]:
-    """A node on sim time whose timer notes the sim time (ns) of each of its calls."""
+    """A node on sim time whose timer notes the sim time (ns) of each of its calls, and answers it on
+    'frame_done'."""
     follower = Node('follower')
     follower.set_parameters([Parameter('use_sim_time', value=True)])
     calls: list[int] = []
-    follower.create_timer(FRAME_NS * 1e-9, lambda: calls.append(follower.get_clock().now().nanoseconds))
+    done = follower.create_publisher(Int64, 'frame_done', ANSWERS)
+
+    def call() -> None:
+        calls.append(follower.get_clock().now().nanoseconds)
+        done.publish(Int64(data=calls[-1]))
+    follower.create_timer(FRAME_NS * 1e-9, call)
     return follower, calls
+
+
+def follow(executor: Any, calls: list[int]) -> None:
+    """Spin ``executor`` until the follower has been called FRAMES times, or for 20 s."""
+    deadline = time.monotonic() + 20.0
+    while len(calls) < FRAMES and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    executor.shutdown()
+
+
+EACH_FRAME_ONCE = 'each frame once, at its own time: none run twice, none skipped, none late'
 
 
 def test_a_sim_time_timer_beside_its_clock_source_runs_once_at_each_frame(ros_init: Callable[..., None]) -> None:
     ros_init()
     follower, calls = sim_time_follower()
-    source = ClockSource(calls)
+    source = ClockSource()
     executor = ros.spinning_executor([source, follower])  # the one-process robot's case: its own clock source
     executor.add_node(source)
     executor.add_node(follower)
-    deadline = time.monotonic() + 20.0
-    while len(calls) < FRAMES and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.05)
-    executor.shutdown()
-    assert calls == [FRAME_NS * (k + 1) for k in range(FRAMES)], \
-        'each frame once, at its own time: none run twice, none skipped, none late'
+    follow(executor, calls)
+    assert calls == [FRAME_NS * (k + 1) for k in range(FRAMES)], EACH_FRAME_ONCE
     source.destroy_node()
+    follower.destroy_node()
+
+
+def test_a_sim_time_timer_follows_a_clock_source_in_another_process_once_at_each_frame(
+        ros_init: Callable[..., None], dds_env: dict[str, str]) -> None:
+    ros_init()
+    follower, calls = sim_time_follower()
+    env = {**dds_env, 'ROS_DOMAIN_ID': str(int(dds_env['ROS_DOMAIN_ID']) + 5)}  # ros_init's domain
+    source = subprocess.Popen([sys.executable, __file__], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                              text=True)
+    try:
+        executor = ros.spinning_executor([follower])  # a controller of the three-process graph: /clock from sim_node
+        executor.add_node(follower)
+        follow(executor, calls)
+    finally:
+        source.send_signal(signal.SIGINT)
+        _, errors = source.communicate(timeout=10)
+    assert calls == [FRAME_NS * (k + 1) for k in range(FRAMES)], EACH_FRAME_ONCE
+    assert source.returncode == 0, errors
     follower.destroy_node()
 
 
@@ -242,6 +298,7 @@ def test_a_sim_time_timer_beside_its_clock_source_runs_once_at_each_frame(ros_in
 def test_under_rclpy_nodes_spin_on_the_events_executor_where_it_serves_them(
         ros_init: Callable[..., None]) -> None:
     import rclpy.executors
+    import rclpy.node
 
     try:
         from rclpy.experimental import EventsExecutor  # noqa: F401 - a later Jazzy's backport
@@ -252,18 +309,25 @@ def test_under_rclpy_nodes_spin_on_the_events_executor_where_it_serves_them(
     ros_init()
     asker, answerer = Asker(), Answerer()
     assert type(ros.spinning_executor([asker, answerer])).__name__ == expected
-    follower, calls = sim_time_follower()
-    assert isinstance(ros.spinning_executor([asker, follower]), rclpy.executors.SingleThreadedExecutor), \
-        'a node on sim time with its /clock from elsewhere gets the executor whose timers follow any /clock'
-    source = ClockSource(calls)
-    assert type(ros.spinning_executor([source, follower])).__name__ == expected, 'its clock source beside it'
-    source.destroy_node()
-    follower.destroy_node()
+    follower, _ = sim_time_follower()
+    assert type(ros.spinning_executor([asker, follower])).__name__ == expected, \
+        'a timer on sim time, its /clock from elsewhere: the seam\'s Node runs its due calls only'
     listener = Node('listener')
     listener.create_subscription(Int32, 'question', lambda msg, info: None, RELIABLE)
-    assert isinstance(ros.spinning_executor([listener]), rclpy.executors.SingleThreadedExecutor), \
-        'a callback taking the message info gets the executor that passes it'
+    assert type(ros.spinning_executor([listener])).__name__ == expected, \
+        'a callback taking the message info: the seam\'s Node passes it under either executor'
+    bare = rclpy.node.Node('bare', context=listener.context)
+    bare.create_subscription(Int32, 'question', lambda msg, info: None, RELIABLE)
+    assert isinstance(ros.spinning_executor([listener, bare]), rclpy.executors.SingleThreadedExecutor), \
+        'rclpy\'s own Node, its callback as made: the executor that passes the info'
+    bare.destroy_node()
+    bare = rclpy.node.Node('bare', context=listener.context)
+    bare.create_timer(0.02, lambda: None)
+    assert isinstance(ros.spinning_executor([bare]), rclpy.executors.SingleThreadedExecutor), \
+        'rclpy\'s own Node, its timer as made: the executor that calls it when due only'
+    bare.destroy_node()
     listener.destroy_node()
+    follower.destroy_node()
     woken: list[int] = []
     guard = answerer.create_guard_condition(lambda: woken.append(1))  # type: ignore[attr-defined]
     executor = ros.spinning_executor([asker, answerer])
@@ -279,3 +343,7 @@ def test_under_rclpy_nodes_spin_on_the_events_executor_where_it_serves_them(
     answerer.destroy_timer(stopper)
     answerer.destroy_node()
     asker.destroy_node()
+
+
+if __name__ == '__main__':  # the clock source of the test above, as a process of its own
+    sys.exit(run_node(ClockSource))

@@ -61,7 +61,7 @@ if BACKEND == 'rclpy':
         ros,
     )
 else:
-    from shark_backend._dds import (
+    from shark_backend._dds import (  # type: ignore[assignment]  # Node: each backend has its own class
         DurabilityPolicy,
         Duration,
         ExternalShutdownException,

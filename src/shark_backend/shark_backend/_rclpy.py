@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import inspect
 import time
 from collections.abc import Sequence
 from types import SimpleNamespace
@@ -10,11 +11,12 @@ from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.clock_type import ClockType
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.node import Node
+from rclpy.node import Node as RclpyNode
 from rclpy.parameter import Parameter
 from rclpy.qos import (
     DurabilityPolicy,
@@ -27,6 +29,7 @@ from rclpy.qos import (
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.time import Time
+from rclpy.timer import Timer
 from rclpy.utilities import remove_ros_args
 
 from shark_backend.interrupts import GATE
@@ -56,46 +59,105 @@ def init(*, args: list[str] | None = None, context: Any = None, domain_id: int |
         GATE.install()
 
 
-def spinning_executor(nodes: Sequence[Node] = (), context: Any = None) -> Any:
-    """The executor run_nodes (the nodes' main) spins ``nodes`` on: rclpy's EventsExecutor where it serves them.
+class Node(RclpyNode):
+    """rclpy's Node, its timers and message-info callbacks made safe for rclpy 7.1.11's events executor.
+
+    Two faults of that executor (``spinning_executor``) are met where the entities are made, so that
+    they hold under any executor, for entities made once spinning too (the recorder subscribes then):
+
+    - It hands a callback that takes the message info the (message, info) pair as one argument.
+      Such a callback is wrapped in :class:`_TakesMessageInfo`, which takes both forms.
+    - It looks at a ROS-time timer again on each clock jump, and a jump that comes while an earlier
+      one still waits in its queue sends the timer off twice: the second call comes before the
+      timer is due, runs the callback again at that time, and moves the timer a period further, so
+      its next period is skipped. /clock from another process arrives whenever it arrives: a
+      follower of a lockstepped clock source ran its frames at 20, 40, 40 ms and then never again.
+      Such a timer's callback is wrapped in :class:`_DueCallsOnly`.
+    """
+
+    def create_subscription(self, *args: Any, **kwargs: Any) -> Subscription:
+        subscription = super().create_subscription(*args, **kwargs)
+        if subscription._callback_type == Subscription.CallbackType.WithMessageInfo:  # rclpy's executors read it
+            subscription.callback = _TakesMessageInfo(subscription.callback)
+        return subscription
+
+    def create_timer(self, *args: Any, **kwargs: Any) -> Timer:
+        timer = super().create_timer(*args, **kwargs)
+        if timer.clock.clock_type == ClockType.ROS_TIME and timer.timer_period_ns > 0:
+            timer.callback = _DueCallsOnly(timer, timer.callback)
+        return timer
+
+
+class _TakesMessageInfo:
+    """A subscription callback taking (message, info), called as rclpy's executors call it: with the two, or
+    (the events executor) with the pair as one argument."""
+
+    def __init__(self, callback: Any) -> None:
+        self._callback = callback
+        self.__signature__ = inspect.signature(callback)  # what rclpy inspects to pass the info
+
+    def __call__(self, *args: Any) -> Any:
+        return self._callback(*args[0]) if len(args) == 1 else self._callback(*args)
+
+
+class _DueCallsOnly:
+    """A ROS-time timer's callback that runs on due calls only, and puts the timer back where a call came early.
+
+    A call before the time the previous call left the timer due at is the events executor's second
+    dispatch (class Node): the callback does not run, and the timer is re-armed for that time, which
+    rclpy's reset (now plus the period) reaches with the period shortened for the one reset. A clock
+    that went back (a restarted simulation) starts the count again. Under SingleThreadedExecutor
+    every call is due.
+    """
+
+    def __init__(self, timer: Timer, callback: Any) -> None:
+        self._timer = timer
+        self._callback = callback
+        self._last_ns: int | None = None  # the clock at the last due call
+        self._due_ns = 0  # when that call left the timer due next
+
+    def __call__(self) -> Any:
+        timer = self._timer
+        now_ns = timer.clock.now().nanoseconds
+        if self._last_ns is not None and self._last_ns <= now_ns < self._due_ns:
+            period_ns = timer.timer_period_ns
+            timer.timer_period_ns = self._due_ns - now_ns
+            timer.reset()
+            timer.timer_period_ns = period_ns
+            return None
+        left_ns = timer.time_until_next_call()  # None: cancelled since rclpy called the timer
+        self._last_ns = now_ns
+        self._due_ns = now_ns + (left_ns or 0)
+        return self._callback()
+
+
+def spinning_executor(nodes: Sequence[RclpyNode] = (), context: Any = None) -> Any:
+    """The executor run_nodes (the nodes' main) and ros.spin spin ``nodes`` on: rclpy's EventsExecutor where
+    it serves them.
 
     SingleThreadedExecutor gathers every entity of every node into a new wait set, in Python, on each
     spin. sim_node has 15 publishers, each with its QoS event handlers, and the parameter services:
-    that gathering was 62 % of a free-running sim_node (py-spy). The events executor is told by the
-    middleware what is ready (docs/benchmarks.md has the figures). It is experimental in Jazzy and
-    does not serve every node, so these get SingleThreadedExecutor: all nodes where this Jazzy lacks
-    it, and all nodes of a process where one of them has a subscription whose callback takes the
-    message info (a SystemError at its first message), has a guard condition (it takes none), or runs
-    on sim time with its /clock from another process (below). A node that subscribes once spinning,
-    as the recorder does, spins on ros.spin's SingleThreadedExecutor instead.
-
-    rclpy 7.1.11's events executor looks at a sim-time timer again on each /clock jump, and one jump
-    that comes while an earlier one waits in its queue sends the timer off twice: it runs again at
-    the same time and skips its next period. /clock from another process arrives whenever it
-    arrives, and gait_node's setpoints then missed sim_node's lockstep frames. /clock from a node of
-    the same executor is delivered while that node's callback runs, and the clock subscription
-    keeps one message (depth 1), so each callback makes one jump; lockstep holds the clock at each
-    frame until the frame's timers have run. So a process with its own clock source, as the
-    one-process robot is, spins on the events executor.
+    that gathering was 62 % of a free-running sim_node (py-spy), and with the tasks around each
+    callback four fifths of the mission node, which only follows /clock and two topics. The events executor is told by the middleware what is ready
+    (docs/benchmarks.md has the figures). It is experimental in Jazzy; the seam's Node meets its two
+    faults (class Node). It takes no guard conditions, so a process where a node has one, or where a
+    node's timer or message-info callback was made without the seam's Node, gets
+    SingleThreadedExecutor, as do all processes where this Jazzy lacks the events executor.
     """
-    clock_here = any(_publishes_clock(node) for node in nodes)
-    if EventsExecutor is None or not all(_events_executor_serves(node, clock_here) for node in nodes):
+    if EventsExecutor is None or not all(_events_executor_serves(node) for node in nodes):
         return SingleThreadedExecutor(context=context)
     return EventsExecutor(context=context)
 
 
-def _publishes_clock(node: Node) -> bool:
-    """Whether ``node`` publishes the /clock that the process's nodes on sim time follow."""
-    return any(publisher.topic_name == '/clock' for publisher in node.publishers)
-
-
-def _events_executor_serves(node: Node, clock_here: bool) -> bool:
-    """Whether rclpy 7.1.11's EventsExecutor runs ``node`` as SingleThreadedExecutor does (spinning_executor);
-    ``clock_here``: a node of the same executor publishes /clock."""
-    message_only = Subscription.CallbackType.MessageOnly  # rclpy's executors read _callback_type too
-    on_remote_clock = node.get_parameter('use_sim_time').value and not clock_here
-    return not (on_remote_clock or any(True for _ in node.guards)
-                or any(subscription._callback_type != message_only for subscription in node.subscriptions))
+def _events_executor_serves(node: RclpyNode) -> bool:
+    """Whether rclpy 7.1.11's EventsExecutor runs ``node`` as SingleThreadedExecutor does (spinning_executor)."""
+    message_only = Subscription.CallbackType.MessageOnly
+    return not (any(True for _ in node.guards)
+                or any(subscription._callback_type != message_only
+                       and not isinstance(subscription.callback, _TakesMessageInfo)
+                       for subscription in node.subscriptions)
+                or any(timer.clock.clock_type == ClockType.ROS_TIME and timer.timer_period_ns > 0
+                       and not isinstance(timer.callback, _DueCallsOnly) for timer in node.timers))
 
 
 def take_waiting(subscription: Subscription, limit: int) -> list[tuple[Any, dict[str, int]]]:
@@ -115,10 +177,11 @@ def take_waiting(subscription: Subscription, limit: int) -> list[tuple[Any, dict
     return taken
 
 
-def spin(node: Node, executor: Any = None) -> None:
-    """rclpy.spin, ending between callbacks on Ctrl-C or request_stop() with the context still valid."""
+def spin(node: RclpyNode, executor: Any = None) -> None:
+    """rclpy.spin, ending between callbacks on Ctrl-C or request_stop() with the context still valid; without an
+    executor, on the one spinning_executor picks."""
     own = executor is None
-    executor = SingleThreadedExecutor(context=node.context) if own else executor
+    executor = spinning_executor([node], context=node.context) if own else executor
     executor.add_node(node)
     try:
         GATE.spin(lambda: executor.spin_once(timeout_sec=_SPIN_WAIT_S))
@@ -128,7 +191,7 @@ def spin(node: Node, executor: Any = None) -> None:
             executor.shutdown()
 
 
-def spin_once(node: Node, *, executor: Any = None, timeout_sec: float | None = None) -> None:
+def spin_once(node: RclpyNode, *, executor: Any = None, timeout_sec: float | None = None) -> None:
     """rclpy.spin_once, its wait bounded so that a pending Ctrl-C is seen; raised after the callbacks."""
     # Without rclpy's own handlers nothing wakes an unbounded wait on a signal.
     bounded = _SPIN_WAIT_S if timeout_sec is None or timeout_sec < 0 else min(timeout_sec, _SPIN_WAIT_S)
@@ -136,7 +199,8 @@ def spin_once(node: Node, *, executor: Any = None, timeout_sec: float | None = N
         rclpy.spin_once(node, executor=executor, timeout_sec=bounded)
 
 
-def spin_until_future_complete(node: Node, future: Any, executor: Any = None, timeout_sec: float | None = None) -> None:
+def spin_until_future_complete(node: RclpyNode, future: Any, executor: Any = None,
+                               timeout_sec: float | None = None) -> None:
     """rclpy.spin_until_future_complete, in bounded waits so that a pending Ctrl-C is seen."""
     end = None if timeout_sec is None or timeout_sec < 0 else time.monotonic() + timeout_sec
     while not future.done():

@@ -42,8 +42,9 @@ HISTORY_DEPTH = 10_000  # per topic: 100 ms at 100k messages/s, more than a chun
 # once it spins on the events executor, and it lost messages (shark-sweep's second case). The recorder
 # subscribes with each topic's type and the QoS its writers offer; the DDS backend raises no such events.
 NO_QOS_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
-# Each callback also takes what else waits on its topic (ros.take_waiting): rclpy's SingleThreadedExecutor hands
-# a callback one message per pass, and at 0.1 to 0.15 ms a message the recorder took a core of two in the main
+# Each callback also takes what else waits on its topic (ros.take_waiting): rclpy's SingleThreadedExecutor, which
+# the recorder spun on until the seam's Node passed the message info under the events executor too, hands a
+# callback one message per pass, and at 0.1 to 0.15 ms a message the recorder took a core of two in the main
 # job under rclpy, beside the robot it records (docs/benchmarks.md).
 # On SIGINT, what is already in the reader's history is taken before the bag closes: a launcher stops the
 # whole graph at once, and a recorder behind its writers (rclpy's executor takes one message a spin) had lost

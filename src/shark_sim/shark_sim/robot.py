@@ -5,9 +5,7 @@ gait law and the barycenter stepper. Each node keeps its name, parameters, topic
 (``ros2 node list`` shows all three), and a node elsewhere in the graph sees no
 difference. What changes is the cost of lockstep: each servo frame's /clock and the
 setpoints that answer it pass within one process, where three processes wake one
-another for each and, on a machine with few cores, wait for a core to do so. Under rclpy
-the process, its own /clock source, spins on the events executor where controllers in
-processes of their own cannot (``ros.spinning_executor``).
+another for each and, on a machine with few cores, wait for a core to do so.
 
 Parameters as for three processes: each node reads its own section of a
 ``--params-file``; a ``-p name:=value`` rule reaches all three, ``-p node:name:=value``
