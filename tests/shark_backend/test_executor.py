@@ -321,10 +321,11 @@ def test_under_rclpy_nodes_spin_on_the_events_executor_where_it_serves_them(
     assert isinstance(ros.spinning_executor([listener, bare]), rclpy.executors.SingleThreadedExecutor), \
         'rclpy\'s own Node, its callback as made: the executor that passes the info'
     bare.destroy_node()
-    bare = rclpy.node.Node('bare', context=listener.context)
+    bare = rclpy.node.Node('bare', context=listener.context,
+                           parameter_overrides=[Parameter('use_sim_time', value=True)])
     bare.create_timer(0.02, lambda: None)
     assert isinstance(ros.spinning_executor([bare]), rclpy.executors.SingleThreadedExecutor), \
-        'rclpy\'s own Node, its timer as made: the executor that calls it when due only'
+        'rclpy\'s own Node, its sim-time timer as made: the executor that calls it when due only'
     bare.destroy_node()
     listener.destroy_node()
     follower.destroy_node()

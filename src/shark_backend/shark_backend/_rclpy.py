@@ -72,7 +72,11 @@ class Node(RclpyNode):
       timer is due, runs the callback again at that time, and moves the timer a period further, so
       its next period is skipped. /clock from another process arrives whenever it arrives: a
       follower of a lockstepped clock source ran its frames at 20, 40, 40 ms and then never again.
-      Such a timer's callback is wrapped in :class:`_DueCallsOnly`.
+      Such a timer's callback is wrapped in :class:`_DueCallsOnly`, on sim time only: each early
+      call's re-arm is a reset, and each reset queues the executor's look at its timers once more;
+      on the clock of free-running sim_node, whose step timer (period 0) is always due, each such
+      look queues the step timer again, which queues another look, and the loops so started never
+      end. Under that load its watchdog timer was sent off tens of thousands of times a second.
     """
 
     def create_subscription(self, *args: Any, **kwargs: Any) -> Subscription:
@@ -83,9 +87,15 @@ class Node(RclpyNode):
 
     def create_timer(self, *args: Any, **kwargs: Any) -> Timer:
         timer = super().create_timer(*args, **kwargs)
-        if timer.clock.clock_type == ClockType.ROS_TIME and timer.timer_period_ns > 0:
+        if _on_sim_time(self, timer):
             timer.callback = _DueCallsOnly(timer, timer.callback)
         return timer
+
+
+def _on_sim_time(node: RclpyNode, timer: Timer) -> bool:
+    """Whether ``timer`` runs on ``node``'s sim time (a ROS-time clock with use_sim_time), with a period."""
+    return bool(timer.clock.clock_type == ClockType.ROS_TIME and timer.timer_period_ns > 0
+                and node.get_parameter('use_sim_time').value)
 
 
 class _TakesMessageInfo:
@@ -138,11 +148,12 @@ def spinning_executor(nodes: Sequence[RclpyNode] = (), context: Any = None) -> A
     SingleThreadedExecutor gathers every entity of every node into a new wait set, in Python, on each
     spin. sim_node has 15 publishers, each with its QoS event handlers, and the parameter services:
     that gathering was 62 % of a free-running sim_node (py-spy), and with the tasks around each
-    callback four fifths of the mission node, which only follows /clock and two topics. The events executor is told by the middleware what is ready
-    (docs/benchmarks.md has the figures). It is experimental in Jazzy; the seam's Node meets its two
-    faults (class Node). It takes no guard conditions, so a process where a node has one, or where a
-    node's timer or message-info callback was made without the seam's Node, gets
-    SingleThreadedExecutor, as do all processes where this Jazzy lacks the events executor.
+    callback four fifths of the mission node, which only follows /clock and two topics. The events
+    executor is told by the middleware what is ready (docs/benchmarks.md has the figures). It is
+    experimental in Jazzy; the seam's Node meets its two faults (class Node). It takes no guard
+    conditions, so a process where a node has one, or where a node's sim-time timer or message-info
+    callback was made without the seam's Node, gets SingleThreadedExecutor, as do all processes where
+    this Jazzy lacks the events executor.
     """
     if EventsExecutor is None or not all(_events_executor_serves(node) for node in nodes):
         return SingleThreadedExecutor(context=context)
@@ -156,8 +167,8 @@ def _events_executor_serves(node: RclpyNode) -> bool:
                 or any(subscription._callback_type != message_only
                        and not isinstance(subscription.callback, _TakesMessageInfo)
                        for subscription in node.subscriptions)
-                or any(timer.clock.clock_type == ClockType.ROS_TIME and timer.timer_period_ns > 0
-                       and not isinstance(timer.callback, _DueCallsOnly) for timer in node.timers))
+                or any(_on_sim_time(node, timer) and not isinstance(timer.callback, _DueCallsOnly)
+                       for timer in node.timers))
 
 
 def take_waiting(subscription: Subscription, limit: int) -> list[tuple[Any, dict[str, int]]]:
