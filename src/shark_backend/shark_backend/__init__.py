@@ -8,8 +8,8 @@ Nodes import everything ROS from here and stay unaware of the backend::
 ``ros`` offers rclpy's init / spin / spin_once / spin_until_future_complete / ok / shutdown /
 try_shutdown, with one way of ending under both backends (:mod:`shark_backend.interrupts`):
 Ctrl-C and SIGTERM end spin() between callbacks, and a node that is done calls
-:func:`request_stop`. ``ros.spinning_executor(nodes)`` is the executor run_nodes spins
-nodes on: rclpy's EventsExecutor where it serves them. ``ros.take_waiting(subscription,
+:func:`request_stop`. ``ros.spinning_executor(nodes)`` is the executor run_nodes and
+ros.spin spin nodes on: rclpy's EventsExecutor where it serves them. ``ros.take_waiting(subscription,
 limit)`` takes what else waits on a subscription, for a callback that takes a backlog at
 once. ``message('pkg/srv/Name')`` gives
 a service class with ``Request`` and ``Response``, for ``Node.create_service`` and

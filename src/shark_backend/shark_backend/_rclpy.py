@@ -111,7 +111,7 @@ class _TakesMessageInfo:
 
 
 class _DueCallsOnly:
-    """A ROS-time timer's callback that runs on due calls only, and puts the timer back where a call came early.
+    """A sim-time timer's callback that runs on due calls only, and puts the timer back where a call came early.
 
     A call before the time the previous call left the timer due at is the events executor's second
     dispatch (class Node): the callback does not run, and the timer is re-armed for that time, which
