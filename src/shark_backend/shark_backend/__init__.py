@@ -9,11 +9,12 @@ Nodes import everything ROS from here and stay unaware of the backend::
 try_shutdown, with one way of ending under both backends (:mod:`shark_backend.interrupts`):
 Ctrl-C and SIGTERM end spin() between callbacks, and a node that is done calls
 :func:`request_stop`. ``ros.spinning_executor(nodes)`` is the executor run_nodes and
-ros.spin spin nodes on: rclpy's EventsExecutor where it serves them. ``ros.take_waiting(subscription,
-limit)`` takes what else waits on a subscription, for a callback that takes a backlog at
-once. ``message('pkg/srv/Name')`` gives
-a service class with ``Request`` and ``Response``, for ``Node.create_service`` and
-``Node.create_client``.
+ros.spin spin nodes on: rclpy's EventsExecutor where it serves them; under rclpy ``Node``
+is rclpy's Node with two faults of that executor met where its timers and subscriptions are
+made (``shark_backend._rclpy.Node``).
+``ros.take_waiting(subscription, limit)`` takes what else waits on a subscription, for a
+callback that takes a backlog at once. ``message('pkg/srv/Name')`` gives a service class
+with ``Request`` and ``Response``, for ``Node.create_service`` and ``Node.create_client``.
 Set ``SHARK_BACKEND=dds`` to use the DDS backend even where rclpy exists.
 """
 
