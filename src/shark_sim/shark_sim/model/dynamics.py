@@ -35,6 +35,8 @@ from numpy.typing import NDArray
 from shark_sim.jit import cached_njit
 
 FloatArray = NDArray[np.float64]
+# What the state derivative's parts index: an array, or the same values as a tuple (shark_sim.model.lanes).
+Values = FloatArray | tuple[float, ...]
 
 # Layout of the parameter vector built by shark_sim.model.vehicle.pack().
 P_M = 0
@@ -114,7 +116,7 @@ _inline = cached_njit(inline='always', **_STEP_OPTIONS)
 
 
 @_inline
-def cg_offset(prm: FloatArray, x_w: float) -> float:
+def cg_offset(prm: Values, x_w: float) -> float:
     """x_g (m): CG position along body x when the weight sits at ``x_w`` (m)."""
     return float(prm[P_MW] * x_w / prm[P_M])
 
@@ -219,9 +221,20 @@ def _minus(a: Vector6, b: Vector6) -> Vector6:
 MASS_PATTERN = ((0,), (1, 5), (2, 4), (3,), (2, 4), (1, 5))
 
 
+MassPattern = tuple[float, float, float, float, float, float, float, float, float, float]
+
+
 @_inline
-def m_inv_product_into(m_inv: FloatArray, force: Vector6, out: FloatArray, at: int) -> None:
-    """M^-1 force (6,) into ``out[at:at + 6]``: m/s^2 and rad/s^2 from N and N m, on MASS_PATTERN's entries.
+def m_inv_pattern(m_inv: FloatArray) -> MassPattern:
+    """M^-1's entries on MASS_PATTERN, row by row: (0,0), (1,1), (1,5), (2,2), (2,4), (3,3), (4,2), (4,4), (5,1),
+    (5,5)."""
+    return (m_inv[0, 0], m_inv[1, 1], m_inv[1, 5], m_inv[2, 2], m_inv[2, 4], m_inv[3, 3], m_inv[4, 2], m_inv[4, 4],
+            m_inv[5, 1], m_inv[5, 5])
+
+
+@_inline
+def m_inv_product_values(m: MassPattern, force: Vector6) -> Vector6:
+    """M^-1 force: m/s^2 and rad/s^2 from N and N m, given M^-1's :func:`m_inv_pattern`.
 
     Each row sums its terms in column order from 0.0, as the full product does, so the result has the
     full product's bits for a finite force: a term left out is zero times a finite force, which leaves
@@ -231,12 +244,14 @@ def m_inv_product_into(m_inv: FloatArray, force: Vector6, out: FloatArray, at: i
     model 1.07x, docs/benchmarks.md).
     """
     f0, f1, f2, f3, f4, f5 = force
-    out[at] = 0.0 + m_inv[0, 0] * f0
-    out[at + 1] = (0.0 + m_inv[1, 1] * f1) + m_inv[1, 5] * f5
-    out[at + 2] = (0.0 + m_inv[2, 2] * f2) + m_inv[2, 4] * f4
-    out[at + 3] = 0.0 + m_inv[3, 3] * f3
-    out[at + 4] = (0.0 + m_inv[4, 2] * f2) + m_inv[4, 4] * f4
-    out[at + 5] = (0.0 + m_inv[5, 1] * f1) + m_inv[5, 5] * f5
+    return (0.0 + m[0] * f0, (0.0 + m[1] * f1) + m[2] * f5, (0.0 + m[3] * f2) + m[4] * f4, 0.0 + m[5] * f3,
+            (0.0 + m[6] * f2) + m[7] * f4, (0.0 + m[8] * f1) + m[9] * f5)
+
+
+@_inline
+def m_inv_product_into(m_inv: FloatArray, force: Vector6, out: FloatArray, at: int) -> None:
+    """:func:`m_inv_product_values` of ``m_inv`` (6, 6) into ``out[at:at + 6]``."""
+    _store(m_inv_product_values(m_inv_pattern(m_inv), force), out, at)
 
 
 @_jit
@@ -311,22 +326,29 @@ def C_nu(prm: FloatArray, nu: FloatArray, x_w: float) -> FloatArray:
     Both are skew in nu, so nu . C(nu) nu = 0.
     """
     out = np.empty(6)
-    _store(C_nu_values(prm, nu, 0, x_w), out, 0)
+    _store(C_nu_values(prm, _vector6(nu, 0), x_w), out, 0)
     return out
 
 
 @_inline
-def C_nu_values(prm: FloatArray, vel: FloatArray, nu_at: int, x_w: float) -> Vector6:
-    """:func:`C_nu` as values, nu being ``vel[nu_at:nu_at + 6]``.
+def _vector6(values: Values, at: int) -> Vector6:
+    """``values[at:at + 6]`` as values: no slice, which would be a new array whose reference counting costs two
+    atomic operations."""
+    return (values[at], values[at + 1], values[at + 2], values[at + 3], values[at + 4], values[at + 5])
 
-    The offset lets the batch pass its state vector (nu at 6) without slicing: a
-    slice is a new array whose reference counting costs two atomic operations.
+
+@_inline
+def C_nu_values(prm: Values, nu: Vector6, x_w: float) -> Vector6:
+    """:func:`C_nu` as values, of nu as values.
+
+    The state derivative's parts take nu as values read with constant indices: numba reads a
+    tuple's entry at an index it does not know through a switch over every entry, and the
+    batch's lanes (shark_sim.model.lanes) pass tuples.
     """
     m = prm[P_M]
     xg = cg_offset(prm, x_w)
     shift = prm[P_MW] * x_w * x_w
-    u, v, w = vel[nu_at], vel[nu_at + 1], vel[nu_at + 2]
-    p, q, r = vel[nu_at + 3], vel[nu_at + 4], vel[nu_at + 5]
+    u, v, w, p, q, r = nu
     # nu2 x nu1
     c1 = q * w - r * v
     c2 = r * u - p * w
@@ -357,23 +379,24 @@ def D_nu(prm: FloatArray, nu: FloatArray) -> FloatArray:
     speed |nu1| / P_UREF; surge and roll keep theirs.
     """
     out = np.empty(6)
-    _store(D_nu_values(prm, nu, 0), out, 0)
+    _store(D_nu_values(prm, _vector6(nu, 0)), out, 0)
     return out
 
 
 @_inline
-def _damping(prm: FloatArray, nu_i: float, i: int) -> float:
-    """DOF ``i``'s entry of D(nu) nu at its velocity ``nu_i``, linear plus quadratic."""
-    return float(-(prm[P_XU + i] + prm[P_XUU + i] * abs(nu_i)) * nu_i)
+def _damping(linear: float, quadratic: float, nu_i: float) -> float:
+    """One DOF's entry of D(nu) nu at its velocity ``nu_i``, from its linear and quadratic derivatives."""
+    return float(-(linear + quadratic * abs(nu_i)) * nu_i)
 
 
 @_inline
-def D_nu_values(prm: FloatArray, vel: FloatArray, nu_at: int) -> Vector6:
-    """:func:`D_nu` as values, nu being ``vel[nu_at:nu_at + 6]``."""
-    u, v, w = vel[nu_at], vel[nu_at + 1], vel[nu_at + 2]
-    p, q, r = vel[nu_at + 3], vel[nu_at + 4], vel[nu_at + 5]
-    d_u, d_v, d_w = _damping(prm, u, 0), _damping(prm, v, 1), _damping(prm, w, 2)
-    d_p, d_q, d_r = _damping(prm, p, 3), _damping(prm, q, 4), _damping(prm, r, 5)
+def D_nu_values(prm: Values, nu: Vector6) -> Vector6:
+    """:func:`D_nu` as values, of nu as values (read with constant indices, as :func:`C_nu_values`)."""
+    u, v, w, p, q, r = nu
+    d_u, d_v, d_w = _damping(prm[P_XU], prm[P_XUU], u), _damping(prm[P_YV], prm[P_YVV], v), _damping(
+        prm[P_ZW], prm[P_ZWW], w)
+    d_p, d_q, d_r = _damping(prm[P_KP], prm[P_KPP], p), _damping(prm[P_MQ], prm[P_MQQ], q), _damping(
+        prm[P_NR], prm[P_NRR], r)
     if prm[P_UREF] > 0.0:
         # Cross-flow derivatives grow with the speed the body meets the flow at: Fossen writes
         # Y_v = 0.5 rho L^2 U Y_v' and N_r = 0.5 rho L^4 U N_r' (the prime system). The table's
@@ -387,7 +410,7 @@ def D_nu_values(prm: FloatArray, vel: FloatArray, nu_at: int) -> Vector6:
 
 
 @_inline
-def submerged_fraction(prm: FloatArray, z: float) -> float:
+def submerged_fraction(prm: Values, z: float) -> float:
     """Share of the hull under water with the CG at depth ``z`` (m, NED).
 
     The emulator's free surface, which the paper does not model: the hull counts
@@ -421,7 +444,7 @@ def g_eta_into(prm: FloatArray, eta: FloatArray, x_w: float, out: FloatArray) ->
 
 
 @_inline
-def _restoring(prm: FloatArray, z: float, cphi: float, sphi: float, cth: float, sth: float, x_w: float) -> Vector6:
+def _restoring(prm: Values, z: float, cphi: float, sphi: float, cth: float, sth: float, x_w: float) -> Vector6:
     """g(eta) as values, from the depth and the roll and pitch cosines and sines."""
     weight = prm[P_M] * prm[P_G]
     buoyancy = weight * submerged_fraction(prm, z)
@@ -523,7 +546,7 @@ FLOW_EDGE = 4
 
 
 @_inline
-def flow_terms_on(prm: FloatArray) -> bool:
+def flow_terms_on(prm: Values) -> bool:
     """Whether the formulation has any of the tail's terms in the oncoming flow."""
     return bool(prm[P_CDX] != 0.0 or prm[P_MTE] != 0.0)
 
@@ -674,34 +697,55 @@ def tail_flow_values(prm: FloatArray, geo: FloatArray, row: int, vel: FloatArray
 
 
 @_inline
-def _lifting_surface(vel: FloatArray, nu_at: int, rx: float, ry: float, rz: float, area_q: float,
-                     incidence: float, local_flow: bool, cl1: float, cl0: float, cd2: float, cd1: float, cd0: float,
-                     alpha_max: float) -> tuple[float, float]:
+def _surface_velocity(nu: Vector6, rx: float, ry: float, rz: float) -> tuple[float, float]:
+    """(u, w), m/s: the body x and z components of the velocity nu1 + nu2 x r of the point r = (rx, ry, rz)."""
+    ul = nu[0] + nu[4] * rz - nu[5] * ry
+    wl = nu[2] + nu[3] * ry - nu[4] * rx
+    return ul, wl
+
+
+@_inline
+def flow_angle(ul: float, wl: float) -> float:
+    """atan2(w, u), rad: the angle of the flow a surface meets, from its local velocity (u, w) in m/s.
+
+    For flow from ahead (u > 0) as atan(w / u), the same angle within an ulp at a fraction of the cost
+    of glibc's atan2, which the step calls twelve times (docs/benchmarks.md). With no cross flow at the
+    surface and the flow from ahead (w, p and q frozen at zero: the surge-sway-yaw cases) the angle is
+    exactly 0 and the call is spared: the reproduction's batch 1.03x (docs/benchmarks.md).
+    """
+    return (0.0 if wl == 0.0 else math.atan(wl / ul)) if ul > 0.0 else math.atan2(wl, ul)
+
+
+@_inline
+def _flow_angle_at(nu: Vector6, rx: float, ry: float, rz: float) -> float:
+    """:func:`flow_angle` (rad) of the point r = (rx, ry, rz), m."""
+    ul, wl = _surface_velocity(nu, rx, ry, rz)
+    return flow_angle(ul, wl)
+
+
+@_inline
+def _lifting_surface(nu: Vector6, rx: float, ry: float, rz: float, area_q: float,
+                     incidence: float, local_flow: bool, flow: float, cl1: float, cl0: float, cd2: float, cd1: float,
+                     cd0: float, alpha_max: float) -> tuple[float, float]:
     """The force (X, Z), N, of one horizontal lifting surface; :func:`_with_surface` adds it and its moment.
 
     The surface at r = (rx, ry, rz) sees the local velocity nu1 + nu2 x r. With
     ``local_flow`` its effective angle is the incidence minus the local flow angle
-    atan2(w, u), so a surface moving down meets the flow from below and loses
-    downward lift; lift is normal to the local flow in the body x-z plane (+z for
-    positive C_L at zero flow angle), drag along it. Without it (the paper's fins)
-    the angle is the incidence itself, lift acts along body +z with V^2 and drag
-    along body -x with V u. ``area_q`` is 0.5 rho S (kg/m); the drag coefficient is
-    cd2 a^2 + cd1 a + cd0 (cd0 = 0 where the hull's damping already holds the
-    surface's drag at zero angle).
+    ``flow`` (rad, :func:`flow_angle` of that velocity), so a surface moving down meets
+    the flow from below and loses downward lift; lift is normal to the local flow in the
+    body x-z plane (+z for positive C_L at zero flow angle), drag along it. Without it
+    (the paper's fins) the angle is the incidence itself, lift acts along body +z with
+    V^2 and drag along body -x with V u. ``area_q`` is 0.5 rho S (kg/m); the drag
+    coefficient is cd2 a^2 + cd1 a + cd0 (cd0 = 0 where the hull's damping already holds
+    the surface's drag at zero angle).
     """
-    ul = vel[nu_at] + vel[nu_at + 4] * rz - vel[nu_at + 5] * ry
-    wl = vel[nu_at + 2] + vel[nu_at + 3] * ry - vel[nu_at + 4] * rx
+    ul, wl = _surface_velocity(nu, rx, ry, rz)
     speed2 = ul * ul + wl * wl
     if speed2 < _TINY_SPEED2:
         return 0.0, 0.0
     speed = math.sqrt(speed2)
     if local_flow:
-        # The flow angle atan2(w, u): for flow from ahead (u > 0) as atan(w / u), the same angle within an ulp
-        # at a fraction of the cost of glibc's atan2, which the step calls twelve times (docs/benchmarks.md).
-        # With no cross flow at the surface and the flow from ahead (w, p and q frozen at zero: the surge-sway-yaw
-        # cases) the angle is exactly 0 and the call is spared: the reproduction's batch 1.03x (docs/benchmarks.md).
-        flow_angle = (0.0 if wl == 0.0 else math.atan(wl / ul)) if ul > 0.0 else math.atan2(wl, ul)
-        alpha = incidence - flow_angle
+        alpha = incidence - flow
         lift_x, lift_z, drag_x, drag_z = -wl, ul, ul, wl
     else:
         alpha = incidence
@@ -737,25 +781,59 @@ def tau_lift(prm: FloatArray, nu: FloatArray, fins: FloatArray) -> FloatArray:
     drag of its own, at (x_h, 0, 0).
     """
     out = np.empty(6)
-    _store(tau_lift_values(prm, nu, 0, fins), out, 0)
+    _store(tau_lift_values(prm, _vector6(nu, 0), fins), out, 0)
     return out
 
 
 @_inline
-def tau_lift_values(prm: FloatArray, vel: FloatArray, nu_at: int, fins: FloatArray) -> Vector6:
-    """:func:`tau_lift` as values, nu being ``vel[nu_at:nu_at + 6]``."""
-    tau = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+def tau_lift_values(prm: FloatArray, nu: Vector6, fins: FloatArray) -> Vector6:
+    """:func:`tau_lift` as values, of nu as values."""
+    return tau_lift_at(prm, nu, fins, surface_flow_angles(prm, nu))
+
+
+FlowAngles = tuple[float, float, float]
+
+
+@_inline
+def surface_flow_angles(prm: Values, nu: Vector6) -> FlowAngles:
+    """The flow angles (rad) of the port fin, the starboard fin and the stabilizer at body velocity ``nu``.
+
+    0.0 for a surface whose force does not take its flow angle: fins without P_FIN_FLOW, no stabilizer.
+    The library's atan and atan2 are the step's costliest calls; apart from the rest of the force so
+    that a batch of vehicles can take them in a loop of their own (shark_sim.model.lanes).
+    """
+    x_p, y_p, z_p = prm[P_XP], prm[P_YP], prm[P_ZP]
+    port = starboard = stabilizer = 0.0
+    if prm[P_FIN_FLOW] != 0.0:
+        port = _flow_angle_at(nu, x_p, -y_p, z_p)
+        starboard = _flow_angle_at(nu, x_p, y_p, z_p)
+    if prm[P_SH] != 0.0:
+        stabilizer = _flow_angle_at(nu, prm[P_XH], 0.0, 0.0)
+    return port, starboard, stabilizer
+
+
+@_inline
+def tau_lift_at(prm: Values, nu: Vector6, fins: Values, angles: FlowAngles) -> Vector6:
+    """:func:`tau_lift_values` given the surfaces' :func:`surface_flow_angles`.
+
+    The two fins are written out rather than looped over: a loop inside the batch's loop over
+    vehicles keeps that loop from compiling to vector instructions.
+    """
     q_fin = 0.5 * prm[P_RHO] * prm[P_SP]
     x_p, z_p = prm[P_XP], prm[P_ZP]
-    for side in range(2):
-        y_p = -prm[P_YP] if side == 0 else prm[P_YP]
-        force = _lifting_surface(vel, nu_at, x_p, y_p, z_p, q_fin, fins[side], prm[P_FIN_FLOW] != 0.0, prm[P_CL1],
-                                 prm[P_CL0], prm[P_CD2], prm[P_CD1], prm[P_CD0], prm[P_AMAX])
-        tau = _with_surface(tau, force, x_p, y_p, z_p)
+    fin_flow = prm[P_FIN_FLOW] != 0.0
+    y_p = -prm[P_YP]
+    force = _lifting_surface(nu, x_p, y_p, z_p, q_fin, fins[0], fin_flow, angles[0], prm[P_CL1], prm[P_CL0],
+                             prm[P_CD2], prm[P_CD1], prm[P_CD0], prm[P_AMAX])
+    tau = _with_surface((0.0, 0.0, 0.0, 0.0, 0.0, 0.0), force, x_p, y_p, z_p)
+    y_p = prm[P_YP]
+    force = _lifting_surface(nu, x_p, y_p, z_p, q_fin, fins[1], fin_flow, angles[1], prm[P_CL1], prm[P_CL0],
+                             prm[P_CD2], prm[P_CD1], prm[P_CD0], prm[P_AMAX])
+    tau = _with_surface(tau, force, x_p, y_p, z_p)
     if prm[P_SH] != 0.0:
         q_stab = 0.5 * prm[P_RHO] * prm[P_SH]
-        force = _lifting_surface(vel, nu_at, prm[P_XH], 0.0, 0.0, q_stab, 0.0, True, 1.0, 0.0, 0.0, 0.0, 0.0,
-                                 prm[P_AMAXH])
+        force = _lifting_surface(nu, prm[P_XH], 0.0, 0.0, q_stab, 0.0, True, angles[2], 1.0, 0.0, 0.0, 0.0,
+                                 0.0, prm[P_AMAXH])
         tau = _with_surface(tau, force, prm[P_XH], 0.0, 0.0)
     return tau
 
@@ -791,25 +869,49 @@ def x_dot_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArra
 def _x_dot_at_attitude_into(x: FloatArray, prm: FloatArray, tau_c: FloatArray, geo: FloatArray, geo_row: int,
                             fins: FloatArray, x_w: float, m_inv: FloatArray, cphi: float, sphi: float, cth: float,
                             sth: float, cpsi: float, spsi: float, out: FloatArray) -> None:
-    """:func:`x_dot_into` given the cosines and sines of the state's roll, pitch and yaw, taken once for R, T and g.
+    """:func:`x_dot_into` given the cosines and sines of the state's roll, pitch and yaw, taken once for R, T and g."""
+    flow = (0.0, 0.0, 0.0)
+    if flow_terms_on(prm):
+        flow = tail_flow_values(prm, geo, geo_row, x, 6)
+    rate = x_dot_values(x, prm, tau_c, flow, fins, surface_flow_angles(prm, _vector6(x, 6)), x_w, m_inv_pattern(m_inv),
+                        cphi, sphi, cth, sth, cpsi, spsi)
+    for i in range(N_STATE):
+        out[i] = rate[i]
 
-    The force sums its terms in x_dot's order, ((tau_c + tau_lift) - C nu) - D nu - g, as values (Vector6).
+
+StateVector = tuple[float, float, float, float, float, float, float, float, float, float, float, float]
+
+
+@_inline
+def x_dot_values(x: Values, prm: Values, tau_c: Values, flow: tuple[float, float, float],
+                 fins: Values, angles: FlowAngles, x_w: float, m_inv: MassPattern, cphi: float, sphi: float,
+                 cth: float, sth: float, cpsi: float, spsi: float) -> StateVector:
+    """[eta_dot, nu_dot] as values, from what the state derivative takes besides the state ``x`` (12,).
+
+    ``flow``: the tail's flow terms (X, Y, N; :func:`tail_flow_values`), added where the formulation
+    has them (flow_terms_on); ``angles``: the surfaces' :func:`surface_flow_angles`; ``m_inv``:
+    M^-1's :func:`m_inv_pattern`; then the cosines and sines of roll, pitch and yaw, taken once for
+    R, T and g. The force sums its terms in x_dot's order, ((tau_c + tau_lift) - C nu) - D nu - g.
+    Indexable arguments, arrays or tuples alike: the batch's loop over vehicles passes each
+    vehicle's as tuples (shark_sim.model.lanes); no loops inside, for the same reason.
     """
-    lift = tau_lift_values(prm, x, 6, fins)
+    nu = (x[6], x[7], x[8], x[9], x[10], x[11])
+    lift = tau_lift_at(prm, nu, fins, angles)
     force = (tau_c[0] + lift[0], tau_c[1] + lift[1], tau_c[2] + lift[2], tau_c[3] + lift[3], tau_c[4] + lift[4],
              tau_c[5] + lift[5])
     if flow_terms_on(prm):
-        flow_x, flow_y, flow_n = tail_flow_values(prm, geo, geo_row, x, 6)
-        force = (force[0] + flow_x, force[1] + flow_y, force[2], force[3], force[4], force[5] + flow_n)
-    force = _minus(force, C_nu_values(prm, x, 6, x_w))
-    force = _minus(force, D_nu_values(prm, x, 6))
+        force = (force[0] + flow[0], force[1] + flow[1], force[2], force[3], force[4], force[5] + flow[2])
+    force = _minus(force, C_nu_values(prm, nu, x_w))
+    force = _minus(force, D_nu_values(prm, nu))
     force = _minus(force, _restoring(prm, x[2], cphi, sphi, cth, sth, x_w))
     rot = _rotation(cphi, sphi, cth, sth, cpsi, spsi)
     trans = _euler_rates(cphi, sphi, cth, sth / cth)  # tan(theta) from the sine and cosine at hand
-    for i in range(3):
-        out[i] = rot[3 * i] * x[6] + rot[3 * i + 1] * x[7] + rot[3 * i + 2] * x[8]
-        out[3 + i] = trans[3 * i] * x[9] + trans[3 * i + 1] * x[10] + trans[3 * i + 2] * x[11]
-    m_inv_product_into(m_inv, force, out, 6)
+    u, v, w, p, q, r = nu
+    nu_dot = m_inv_product_values(m_inv, force)
+    return (rot[0] * u + rot[1] * v + rot[2] * w, rot[3] * u + rot[4] * v + rot[5] * w,
+            rot[6] * u + rot[7] * v + rot[8] * w, trans[0] * p + trans[1] * q + trans[2] * r,
+            trans[3] * p + trans[4] * q + trans[5] * r, trans[6] * p + trans[7] * q + trans[8] * r,
+            nu_dot[0], nu_dot[1], nu_dot[2], nu_dot[3], nu_dot[4], nu_dot[5])
 
 
 # Up to this step (rad) an angle's cosine and sine come from those of the angle it stepped from (cos_sin_on):
@@ -824,12 +926,21 @@ SMALL_ANGLE_STEP = 4e-3
 def cos_sin_on(c0: float, s0: float, d: float, angle: float) -> tuple[float, float]:
     """cos and sin of ``angle`` (rad), which is ``d`` (rad) on from an angle of cosine ``c0`` and sine ``s0``.
 
-    cos(a + d) = cos a - (cos a (1 - cos d) + sin a sin d), sin(a + d) = sin a + (cos a sin d - sin a (1 - cos d)),
-    with sin d and 1 - cos d from their Taylor series to d^5 and d^4 for |d| <= SMALL_ANGLE_STEP; math.cos and
-    math.sin of ``angle`` beyond it. Written as a correction to cos a and sin a, so that it keeps their accuracy.
+    :func:`cos_sin_series_on` for |d| <= SMALL_ANGLE_STEP; math.cos and math.sin of ``angle`` beyond it.
     """
     if not abs(d) <= SMALL_ANGLE_STEP:
         return math.cos(angle), math.sin(angle)
+    return cos_sin_series_on(c0, s0, d)
+
+
+@_inline
+def cos_sin_series_on(c0: float, s0: float, d: float) -> tuple[float, float]:
+    """cos(a + d) and sin(a + d) for a small step ``d`` (rad, |d| <= SMALL_ANGLE_STEP) from cos a ``c0``, sin a ``s0``.
+
+    cos(a + d) = cos a - (cos a (1 - cos d) + sin a sin d), sin(a + d) = sin a + (cos a sin d - sin a (1 - cos d)),
+    with sin d and 1 - cos d from their Taylor series to d^5 and d^4. Written as a correction to cos a and
+    sin a, so that it keeps their accuracy.
+    """
     d2 = d * d
     sin_d = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0)))
     vers_d = d2 * (0.5 - d2 * (1.0 / 24.0))
