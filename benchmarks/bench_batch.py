@@ -3,7 +3,9 @@
     .venv/bin/python benchmarks/bench_batch.py [--repeat 3] [--no-reproduce] [--json FILE]
 
 Reports case-steps per second (one case advanced by one 1 ms RK4 step, gait law
-included) for N = 1, 100, 1000, 10000 vehicles, the naive baseline (the very same
+included) for N = 1, 100, 1000, 10000 vehicles (as ``batch.simulate`` steps them: whole
+blocks of lanes.LANES alike cases at once, the rest one by one, so N = 1 is the one-by-one
+kernel and the larger batches mostly the lanes), the naive baseline (the very same
 source interpreted by CPython: a child process with NUMBA_DISABLE_JIT=1 loops over
 cases and steps), their ratio to it and to N = 1, the single vehicle as a real-time
 factor at 1 kHz (one call a step, ``Vehicle.step``, and the simulator's compiled chunk,
@@ -34,7 +36,7 @@ import numpy as np
 from shark_control import gait
 from shark_description.parameters import load_parameters
 from shark_sim import servo
-from shark_sim.batch import _advance
+from shark_sim.batch import _advance_all, _lane_blocks
 from shark_sim.model import dynamics as dyn
 from shark_sim.model.vehicle import DofSet, Vehicle, pack
 
@@ -72,15 +74,16 @@ def batch_rate(n: int, budget_s: float = 2.0, timed: bool = False) -> float:
     a = _inputs(n)
     a['timed'][:] = timed
     samples = np.empty((n, 2, 12))
-    args = (a['kinematics'], a['prm'], a['commands'], a['law'], a['fins'], a['x_w'], a['mask'], a['servo_limits'],
-            a['frame'], a['timed'], 0, DT)
-    _advance(a['states'], a['gait_states'], a['servos'], *args, 10, samples, 1, 2)  # compile or load, warm up
+    blocks, singles = _lane_blocks(a['prm'], a['timed'])
+    args = (blocks, singles, a['states'], a['gait_states'], a['servos'], a['kinematics'], a['prm'], a['commands'],
+            a['law'], a['fins'], a['x_w'], a['mask'], a['servo_limits'], a['frame'], a['timed'], 0, DT)
+    _advance_all(*args, 10, samples, 1, 2)  # compile or load, warm up
     steps = max(10, int(2e5 / n))
     best = 0.0
     deadline = time.perf_counter() + budget_s
     while True:
         start = time.perf_counter()
-        _advance(a['states'], a['gait_states'], a['servos'], *args, steps, samples, 1, 2)
+        _advance_all(*args, steps, samples, 1, 2)
         elapsed = time.perf_counter() - start
         best = max(best, n * steps / elapsed)
         if time.perf_counter() > deadline:

@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from enum import Enum
+from typing import Any
 
 import numba
 import numpy as np
@@ -30,6 +31,7 @@ from shark_description.parameters import FormulationName, SharkParameters
 from shark_sim import servo
 from shark_sim.jit import cached_njit
 from shark_sim.model import dynamics as dyn
+from shark_sim.model import lanes
 from shark_sim.model.vehicle import DofSet, pack
 
 FloatArray = NDArray[np.float64]
@@ -102,12 +104,51 @@ class Trajectories:
         raise KeyError(msg)
 
 
+@cached_njit(nogil=True, error_model='numpy', inline='always')
+def _drive_into(g: np.ndarray, command: np.ndarray, law: np.ndarray, bank: np.ndarray, servo_limits: np.ndarray,
+                fins: np.ndarray, frame: int, step: int, dt: float, kin: np.ndarray, surfaces: np.ndarray) -> None:
+    """One vehicle's joints (``kin``, 9) and fins (``surfaces``, 2) held over global step ``step``, in place.
+
+    ``frame`` 0: the gait law's kinematic joints at the step's end, the fins as commanded. Otherwise the
+    gait node's frames every ``frame`` steps into the servo bank ``bank``, which the servo model follows.
+    """
+    if frame == 0:
+        gait.gait_update_into(g, command, law, dt, kin)
+        return
+    if step % frame == 0:
+        # As the gait node does each frame: advance the law over the frame, send position and rate.
+        gait.gait_update_into(g, command, law, frame * dt, kin)
+        for j in range(3):
+            bank[j, servo.S_TARGET] = kin[j]
+            bank[j, servo.S_TARGET_RATE] = kin[3 + j]
+            bank[j, servo.S_AGE] = 0.0
+        for j in range(2):
+            bank[3 + j, servo.S_TARGET] = fins[j]
+            bank[3 + j, servo.S_TARGET_RATE] = 0.0
+            bank[3 + j, servo.S_AGE] = 0.0
+    servo.servo_step_into(bank, servo_limits, dt)
+    servo.vehicle_inputs_into(bank, kin, surfaces)
+
+
+@cached_njit(nogil=True, error_model='numpy', inline='always')
+def _timed_drive_into(g: np.ndarray, command: np.ndarray, law: np.ndarray, dt: float, half_state: np.ndarray,
+                      kin_half: np.ndarray, kin: np.ndarray) -> None:
+    """The kinematic joints at a step's middle (``kin_half``) and end (``kin``): the law over half the step from
+    the step's start (in ``half_state``), then over the whole step (in ``g``)."""
+    for j in range(gait.N_GAIT_STATE):
+        half_state[j] = g[j]
+    gait.gait_update_into(half_state, command, law, 0.5 * dt, kin_half)
+    gait.gait_update_into(g, command, law, dt, kin)
+
+
 @cached_njit(parallel=True, nogil=True, error_model='numpy')
-def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, kinematics: np.ndarray,
-             prm: np.ndarray, commands: np.ndarray, law: np.ndarray, fins: np.ndarray, x_w: np.ndarray,
-             mask: np.ndarray, servo_limits: np.ndarray, frame: np.ndarray, timed: np.ndarray, first_step: int,
-             dt: float, steps_per_sample: int, samples: np.ndarray, first_sample: int, end_sample: int) -> None:
-    """Run gait plus dynamics for every vehicle, in place, recording a sample every ``steps_per_sample`` steps.
+def _advance(runs: np.ndarray, states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray,
+             kinematics: np.ndarray, prm: np.ndarray, commands: np.ndarray, law: np.ndarray, fins: np.ndarray,
+             x_w: np.ndarray, mask: np.ndarray, servo_limits: np.ndarray, frame: np.ndarray, timed: np.ndarray,
+             first_step: int, dt: float, steps_per_sample: int, samples: np.ndarray, first_sample: int,
+             end_sample: int) -> None:
+    """Run gait plus dynamics for the vehicles ``runs`` (indices), in place, recording a sample every
+    ``steps_per_sample`` steps.
 
     ``states`` (N, 12), ``gait_states`` (N, 5), ``servos`` (N, 5, servo.N_COLUMNS) and
     ``kinematics`` (N, 9, the joints' at the last step's end) advance in place; ``samples``
@@ -117,58 +158,141 @@ def _advance(states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, ki
     global steps ``first_step + k`` that are multiples of ``frame``. Kinematic joints with
     ``timed`` (N,) nonzero are taken at the RK4 stages' times (Actuation.KINEMATIC_STAGES).
 
-    Threads split the cases (prange); each case's steps run in compiled code with
-    scratch allocated once per case, so the step loop allocates nothing.
+    Threads split the runs (prange); each run's steps run in compiled code with
+    scratch allocated once per run, so the step loop allocates nothing. Each run is one call
+    (:func:`_advance_run`), which numba compiles once rather than as a parallel loop's body.
     """
-    for i in prange(states.shape[0]):
-        x = states[i]
-        g = gait_states[i]
-        bank = servos[i]
-        m = frame[i]
-        prm_i = prm[i]
-        command = commands[i]
-        # M^-1 depends on the weight and the DOF set only, both fixed for a case.
-        m_inv = dyn.masked_inverse(dyn.mass_matrix(prm[i], x_w[i]), mask[i])
-        work = np.empty((dyn.RK4_ROWS, dyn.N_STATE))
-        kin = kinematics[i]
-        on_stages = timed[i] != 0
-        half_state = np.empty(gait.N_GAIT_STATE)
-        kin_half = np.empty(dyn.N_KIN)
-        if on_stages:
-            dyn.tail_inputs_into(prm_i, kin, work)
-        surfaces = fins[i].copy()
-        step = first_step
-        half = 0.5 * dt
-        for sample in range(first_sample, end_sample):
-            for _ in range(steps_per_sample):
-                if on_stages:
-                    # The law over half the step from the step's start, then over the whole step.
-                    for j in range(gait.N_GAIT_STATE):
-                        half_state[j] = g[j]
-                    gait.gait_update_into(half_state, command, law, half, kin_half)
-                    gait.gait_update_into(g, command, law, dt, kin)
-                    dyn.rk4_step_timed_into(x, prm_i, kin_half, kin, surfaces, x_w[i], m_inv, dt, work, x)
-                    step += 1
-                    continue
-                if m == 0:
-                    gait.gait_update_into(g, command, law, dt, kin)
-                else:
-                    if step % m == 0:
-                        # As the gait node does each frame: advance the law over the frame, send position and rate.
-                        gait.gait_update_into(g, command, law, m * dt, kin)
-                        for j in range(3):
-                            bank[j, servo.S_TARGET] = kin[j]
-                            bank[j, servo.S_TARGET_RATE] = kin[3 + j]
-                            bank[j, servo.S_AGE] = 0.0
-                        for j in range(2):
-                            bank[3 + j, servo.S_TARGET] = fins[i, j]
-                            bank[3 + j, servo.S_TARGET_RATE] = 0.0
-                            bank[3 + j, servo.S_AGE] = 0.0
-                    servo.servo_step_into(bank, servo_limits, dt)
-                    servo.vehicle_inputs_into(bank, kin, surfaces)
+    for r in prange(runs.shape[0]):
+        _advance_run(runs[r], states, gait_states, servos, kinematics, prm, commands, law, fins, x_w, mask,
+                     servo_limits, frame, timed, first_step, dt, steps_per_sample, samples, first_sample, end_sample)
+
+
+@cached_njit(nogil=True, error_model='numpy')
+def _advance_run(i: int, states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray, kinematics: np.ndarray,
+                 prm: np.ndarray, commands: np.ndarray, law: np.ndarray, fins: np.ndarray, x_w: np.ndarray,
+                 mask: np.ndarray, servo_limits: np.ndarray, frame: np.ndarray, timed: np.ndarray, first_step: int,
+                 dt: float, steps_per_sample: int, samples: np.ndarray, first_sample: int, end_sample: int) -> None:
+    """Run ``i`` through :func:`_advance`'s steps."""
+    x = states[i]
+    g = gait_states[i]
+    bank = servos[i]
+    prm_i = prm[i]
+    command = commands[i]
+    # M^-1 depends on the weight and the DOF set only, both fixed for a case.
+    m_inv = dyn.masked_inverse(dyn.mass_matrix(prm_i, x_w[i]), mask[i])
+    work = np.empty((dyn.RK4_ROWS, dyn.N_STATE))
+    kin = kinematics[i]
+    on_stages = timed[i] != 0
+    half_state = np.empty(gait.N_GAIT_STATE)
+    kin_half = np.empty(dyn.N_KIN)
+    if on_stages:
+        dyn.tail_inputs_into(prm_i, kin, work)
+    surfaces = fins[i].copy()
+    step = first_step
+    for sample in range(first_sample, end_sample):
+        for _ in range(steps_per_sample):
+            if on_stages:
+                _timed_drive_into(g, command, law, dt, half_state, kin_half, kin)
+                dyn.rk4_step_timed_into(x, prm_i, kin_half, kin, surfaces, x_w[i], m_inv, dt, work, x)
+            else:
+                _drive_into(g, command, law, bank, servo_limits, fins[i], frame[i], step, dt, kin, surfaces)
                 dyn.rk4_step_into(x, prm_i, kin, surfaces, x_w[i], m_inv, dt, work, x)
-                step += 1
-            samples[i, sample] = x
+            step += 1
+        samples[i, sample] = x
+
+
+@cached_njit(parallel=True, nogil=True, error_model='numpy')
+def _advance_lanes(blocks: np.ndarray, states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray,
+                   kinematics: np.ndarray, prm: np.ndarray, commands: np.ndarray, law: np.ndarray, fins: np.ndarray,
+                   x_w: np.ndarray, mask: np.ndarray, servo_limits: np.ndarray, frame: np.ndarray, timed: np.ndarray,
+                   first_step: int, dt: float, steps_per_sample: int, samples: np.ndarray, first_sample: int,
+                   end_sample: int) -> None:
+    """:func:`_advance` for ``blocks`` (B, lanes.LANES) of runs, each block's runs stepped at once.
+
+    A block's runs share one parameter row and stepping scheme (:func:`_lane_blocks`); each
+    step drives every run's joints and fins as _advance does, takes each one's tail force,
+    then steps them all with lanes.rk4_lanes_into. The same states as _advance, to the bit.
+    Threads split the blocks; each block is one call (:func:`_advance_block`), which numba
+    compiles once rather than as a parallel loop's body.
+    """
+    for b in prange(blocks.shape[0]):
+        _advance_block(blocks[b], states, gait_states, servos, kinematics, prm, commands, law, fins, x_w, mask,
+                       servo_limits, frame, timed, first_step, dt, steps_per_sample, samples, first_sample, end_sample)
+
+
+@cached_njit(nogil=True, error_model='numpy')
+def _advance_block(block: np.ndarray, states: np.ndarray, gait_states: np.ndarray, servos: np.ndarray,
+                   kinematics: np.ndarray, prm: np.ndarray, commands: np.ndarray, law: np.ndarray, fins: np.ndarray,
+                   x_w: np.ndarray, mask: np.ndarray, servo_limits: np.ndarray, frame: np.ndarray, timed: np.ndarray,
+                   first_step: int, dt: float, steps_per_sample: int, samples: np.ndarray, first_sample: int,
+                   end_sample: int) -> None:
+    """One block's runs (lanes.LANES indices in ``block``) through :func:`_advance_lanes`' steps."""
+    rows = np.zeros(lanes.N_ROWS * lanes.LANES)
+    shared = lanes.shared_parameters(prm[block[0]])
+    on_stages = timed[block[0]] != 0
+    slots = dyn.TIMED_SLOTS if on_stages else dyn.HELD_SLOTS
+    tail = np.empty(6)
+    half_state = np.empty(gait.N_GAIT_STATE)
+    kin_half = np.empty(dyn.N_KIN)
+    surfaces = np.empty((lanes.LANES, 2))
+    for lane in range(lanes.LANES):
+        i = block[lane]
+        m_inv = dyn.masked_inverse(dyn.mass_matrix(prm[i], x_w[i]), mask[i])
+        lanes.load_vehicle(rows, lane, states[i], fins[i], x_w[i], m_inv)
+        surfaces[lane, 0] = fins[i, 0]
+        surfaces[lane, 1] = fins[i, 1]
+        if on_stages:
+            dyn.tau_tail_into(prm[i], kinematics[i], tail)
+            lanes.put_tail_force(rows, lane, 0, tail)
+    step = first_step
+    for sample in range(first_sample, end_sample):
+        for _ in range(steps_per_sample):
+            for lane in range(lanes.LANES):
+                i = block[lane]
+                kin = kinematics[i]
+                if on_stages:
+                    _timed_drive_into(gait_states[i], commands[i], law, dt, half_state, kin_half, kin)
+                    dyn.tau_tail_into(prm[i], kin_half, tail)
+                    lanes.put_tail_force(rows, lane, 1, tail)
+                    dyn.tau_tail_into(prm[i], kin, tail)
+                    lanes.put_tail_force(rows, lane, 2, tail)
+                else:
+                    _drive_into(gait_states[i], commands[i], law, servos[i], servo_limits, fins[i], frame[i], step,
+                                dt, kin, surfaces[lane])
+                    dyn.tau_tail_into(prm[i], kin, tail)
+                    lanes.put_tail_force(rows, lane, 0, tail)
+                    lanes.put_fins(rows, lane, surfaces[lane, 0], surfaces[lane, 1])
+            lanes.rk4_lanes_into(rows, shared, slots, dt)
+            if on_stages:
+                lanes.carry_tail_force(rows)
+            step += 1
+        for lane in range(lanes.LANES):
+            lanes.state_into(rows, lane, samples[block[lane], sample])
+    for lane in range(lanes.LANES):
+        lanes.state_into(rows, lane, states[block[lane]])
+
+
+def _lane_blocks(prm: FloatArray, timed: NDArray[np.uint8]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The runs that step lanes.LANES at a time, as blocks (B, LANES) in the given order, and the others (singles).
+
+    A block's runs share their parameter row and stepping scheme (held or timed tail); a group
+    of such runs fills as many blocks as it can, and what is left of it steps one by one, as do
+    runs whose formulation has the tail's flow terms (lanes takes none).
+    """
+    groups: dict[tuple[bytes, int], list[int]] = {}
+    singles: list[int] = []
+    for i, row in enumerate(prm):
+        if dyn.flow_terms_on(row):
+            singles.append(i)
+        else:
+            groups.setdefault((row.tobytes(), int(timed[i])), []).append(i)
+    blocks: list[list[int]] = []
+    for members in groups.values():
+        whole = len(members) - len(members) % lanes.LANES
+        blocks += [members[k:k + lanes.LANES] for k in range(0, whole, lanes.LANES)]
+        singles += members[whole:]
+    return (np.array(blocks, dtype=np.int64).reshape(len(blocks), lanes.LANES),
+            np.array(sorted(singles), dtype=np.int64))
 
 
 @contextmanager
@@ -190,6 +314,20 @@ def _threads_for(runs: int) -> int:
     the mission's summary) took 7.9 ms of CPU a call on two threads, 26 us on one (a loaded machine).
     """
     return max(1, min(numba.get_num_threads(), runs))
+
+
+def _advance_all(blocks: NDArray[np.int64], singles: NDArray[np.int64], *arrays: Any) -> None:
+    """One chunk of every run: :func:`_advance_lanes` for the blocks, then :func:`_advance` for the singles.
+
+    ``arrays``: the kernels' arguments after their first. Each kernel runs on no more threads than it has
+    blocks or runs (_threads_for).
+    """
+    if len(blocks):
+        with _threads(_threads_for(len(blocks))):
+            _advance_lanes(blocks, *arrays)
+    if len(singles):
+        with _threads(_threads_for(len(singles))):
+            _advance(singles, *arrays)
 
 
 # Progress is reported this many times over a run at most; each report ends one
@@ -263,15 +401,16 @@ def simulate(params: SharkParameters, cases: Sequence[Case], duration: float, dt
     kinematics = np.zeros((n, dyn.N_KIN))  # from rest: the tail straight and still
     samples = np.empty((n, n_samples + 1, dyn.N_STATE))
     samples[:, 0] = states
+    blocks, singles = _lane_blocks(prm, timed)
     chunk = max(1, -(-n_samples // _PROGRESS_CHUNKS))
-    with _threads(threads):
-        for first in range(1, n_samples + 1, chunk):
-            last = min(first + chunk, n_samples + 1)
-            _advance(states, gait_states, servos, kinematics, prm, commands, law, fins, x_w, mask, servo_limits,
-                     frame, timed, (first - 1) * steps_per_sample, dt, steps_per_sample, samples, first, last)
-            if progress is not None:
-                for k in range(first, last):
-                    progress(k / n_samples)
+    for first in range(1, n_samples + 1, chunk):
+        last = min(first + chunk, n_samples + 1)
+        _advance_all(blocks, singles, states, gait_states, servos, kinematics, prm, commands, law, fins, x_w, mask,
+                     servo_limits, frame, timed, (first - 1) * steps_per_sample, dt, steps_per_sample, samples, first,
+                     last)
+        if progress is not None:
+            for k in range(first, last):
+                progress(k / n_samples)
     t = np.arange(n_samples + 1, dtype=np.float64) * sample_period
     in_order = rows == list(range(len(cases)))
     return Trajectories(t=t, x=samples if in_order else samples[rows], cases=tuple(cases))
@@ -327,6 +466,7 @@ def simulate_legs(params: SharkParameters, legs: Sequence[Leg], initial_depth: f
     frame = np.array([frame_steps], dtype=np.int64)
     kinematics = np.zeros((1, dyn.N_KIN))
     held = np.zeros(1, dtype=np.uint8)
+    only = np.zeros(1, dtype=np.int64)  # the one run, stepped alone
     samples = np.empty((1, n_samples + 1, dyn.N_STATE))
     samples[:, 0] = states
     config = stepper.StepperConfig.from_parameters(params.barycenter)
@@ -346,9 +486,9 @@ def simulate_legs(params: SharkParameters, legs: Sequence[Leg], initial_depth: f
                 x_w = np.array([device.position_m(config)])
                 # While the weight rests, the rest of the leg is one call; while it moves, one weight period.
                 span = 1 if device.moving() or pending is not None else end - sample
-                _advance(states, gait_states, servos, kinematics, prm, commands, law, fins, x_w, mask, servo_limits,
-                         frame, held, sample * steps_per_sample, dt, steps_per_sample, samples, sample + 1,
-                         sample + 1 + span)
+                _advance(only, states, gait_states, servos, kinematics, prm, commands, law, fins, x_w, mask,
+                         servo_limits, frame, held, sample * steps_per_sample, dt, steps_per_sample, samples,
+                         sample + 1, sample + 1 + span)
                 for _ in range(span):
                     device = stepper.update(device, config, weight_period)
                 sample += span
