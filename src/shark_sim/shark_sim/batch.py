@@ -3,6 +3,8 @@
 Each vehicle runs the gait law of shark_control and the dynamics of
 shark_sim.model.dynamics, the same compiled functions the nodes use; the loop over
 vehicles runs in parallel threads and the loop over steps stays in compiled code.
+Vehicles that share a parameter row step sixteen at once (shark_sim.model.lanes), in
+vector instructions, to the same bits as one at a time.
 
 A case's joints either follow the gait law exactly (the paper's kinematic tail, used
 for the reproduction) or go the way they go in the node graph: the gait law sampled
