@@ -393,10 +393,12 @@ def _damping(linear: float, quadratic: float, nu_i: float) -> float:
 def D_nu_values(prm: Values, nu: Vector6) -> Vector6:
     """:func:`D_nu` as values, of nu as values (read with constant indices, as :func:`C_nu_values`)."""
     u, v, w, p, q, r = nu
-    d_u, d_v, d_w = _damping(prm[P_XU], prm[P_XUU], u), _damping(prm[P_YV], prm[P_YVV], v), _damping(
-        prm[P_ZW], prm[P_ZWW], w)
-    d_p, d_q, d_r = _damping(prm[P_KP], prm[P_KPP], p), _damping(prm[P_MQ], prm[P_MQQ], q), _damping(
-        prm[P_NR], prm[P_NRR], r)
+    d_u = _damping(prm[P_XU], prm[P_XUU], u)
+    d_v = _damping(prm[P_YV], prm[P_YVV], v)
+    d_w = _damping(prm[P_ZW], prm[P_ZWW], w)
+    d_p = _damping(prm[P_KP], prm[P_KPP], p)
+    d_q = _damping(prm[P_MQ], prm[P_MQQ], q)
+    d_r = _damping(prm[P_NR], prm[P_NRR], r)
     if prm[P_UREF] > 0.0:
         # Cross-flow derivatives grow with the speed the body meets the flow at: Fossen writes
         # Y_v = 0.5 rho L^2 U Y_v' and N_r = 0.5 rho L^4 U N_r' (the prime system). The table's

@@ -216,25 +216,25 @@ def _stage_rates(rows: FloatArray, prm: tuple[float, ...], c: float, moves_on: b
     """
     for lane in range(LANES):
         y = _state(rows, R_Y, lane)
-        at = lane
-        tau_c = (rows[R_TAU_STAGE * LANES + at], rows[(R_TAU_STAGE + 1) * LANES + at],
-                 rows[(R_TAU_STAGE + 2) * LANES + at], rows[(R_TAU_STAGE + 3) * LANES + at],
-                 rows[(R_TAU_STAGE + 4) * LANES + at], rows[(R_TAU_STAGE + 5) * LANES + at])
-        fins = (rows[R_FINS * LANES + at], rows[(R_FINS + 1) * LANES + at])
-        angles = (rows[R_ANGLES * LANES + at], rows[(R_ANGLES + 1) * LANES + at], rows[(R_ANGLES + 2) * LANES + at])
-        m = R_M_INV * LANES + at
+        tau_c = (rows[R_TAU_STAGE * LANES + lane], rows[(R_TAU_STAGE + 1) * LANES + lane],
+                 rows[(R_TAU_STAGE + 2) * LANES + lane], rows[(R_TAU_STAGE + 3) * LANES + lane],
+                 rows[(R_TAU_STAGE + 4) * LANES + lane], rows[(R_TAU_STAGE + 5) * LANES + lane])
+        fins = (rows[R_FINS * LANES + lane], rows[(R_FINS + 1) * LANES + lane])
+        angles = (rows[R_ANGLES * LANES + lane], rows[(R_ANGLES + 1) * LANES + lane],
+                  rows[(R_ANGLES + 2) * LANES + lane])
+        m = R_M_INV * LANES + lane
         m_inv = (rows[m], rows[m + LANES], rows[m + 2 * LANES], rows[m + 3 * LANES], rows[m + 4 * LANES],
                  rows[m + 5 * LANES], rows[m + 6 * LANES], rows[m + 7 * LANES], rows[m + 8 * LANES],
                  rows[m + 9 * LANES])
-        t = R_TRIG * LANES + at
-        rate = dyn.x_dot_values(y, prm, tau_c, (0.0, 0.0, 0.0), fins, angles, rows[R_X_W * LANES + at], m_inv,
+        t = R_TRIG * LANES + lane
+        rate = dyn.x_dot_values(y, prm, tau_c, (0.0, 0.0, 0.0), fins, angles, rows[R_X_W * LANES + lane], m_inv,
                                 rows[t], rows[t + LANES], rows[t + 2 * LANES], rows[t + 3 * LANES],
                                 rows[t + 4 * LANES], rows[t + 5 * LANES])
         _put_state(rows, R_RATE, lane, rate)
         if moves_on:
             x = _state(rows, R_X, lane)
             _put_state(rows, R_Y, lane, _stage_state(x, rate, c))
-            s = R_TRIG_START * LANES + at
+            s = R_TRIG_START * LANES + lane
             cphi, sphi = dyn.cos_sin_series_on(rows[s], rows[s + LANES], c * rate[3])
             cth, sth = dyn.cos_sin_series_on(rows[s + 2 * LANES], rows[s + 3 * LANES], c * rate[4])
             cpsi, spsi = dyn.cos_sin_series_on(rows[s + 4 * LANES], rows[s + 5 * LANES], c * rate[5])
