@@ -8,6 +8,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -129,3 +133,26 @@ def test_runs_are_grouped_by_parameters_and_scheme(params: SharkParameters) -> N
         assert list(block) == sorted(block)
     assert set(singles) >= set(range(3 * n + 2, 4 * n + 2))  # the flow-term rows, and the short group of longer links
     assert set(singles) >= set(range(2 * n + 3, 3 * n + 2))
+
+
+_PLAIN_PYTHON_CHILD = '''
+import sys
+import numpy as np
+from shark_description.parameters import load_parameters
+sys.path.insert(0, sys.argv[1])
+from test_lanes import mixed_cases
+from shark_sim.batch import Actuation, simulate
+np.save(sys.argv[2], simulate(load_parameters(), mixed_cases(Actuation.KINEMATIC, int(sys.argv[3])), 0.02).x)
+'''
+
+
+def test_a_block_steps_in_plain_python_to_the_compiled_states(params: SharkParameters, tmp_path: Path) -> None:
+    # With NUMBA_DISABLE_JIT=1 every kernel is the plain Python of its source (the benchmarks' naive baseline):
+    # the lanes too, to the same bits, the library's functions and IEEE arithmetic being the same.
+    out = tmp_path / 'plain.npy'
+    env = {**os.environ, 'NUMBA_DISABLE_JIT': '1'}
+    subprocess.run([sys.executable, '-c', _PLAIN_PYTHON_CHILD, str(Path(__file__).parent), str(out),
+                    str(lanes.LANES)], env=env, check=True, timeout=300)
+    compiled = simulate(params, mixed_cases(Actuation.KINEMATIC, lanes.LANES), 0.02).x
+    np.testing.assert_array_equal(np.load(out), compiled)
+    assert np.all(compiled[:, -1, 6] != 0.0)  # every run has started to swim: the states compared move

@@ -23,6 +23,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 from numpy.typing import NDArray
 
@@ -59,15 +60,24 @@ _inline = cached_njit(inline='always', **_STEP_OPTIONS)
 _N_PARAMS = dyn.N_PARAMS
 
 
-@_kernel
 def shared_parameters(prm: FloatArray) -> tuple[float, ...]:
     """The packed parameter vector ``prm`` (N_PARAMS,) as the tuple :func:`rk4_lanes_into` takes.
 
     Values, not an array: the loops over the lanes read them as they read any other value, where an
-    array's entries would have to be checked against every row the loop writes.
+    array's entries would have to be checked against every row the loop writes. Plain Python here (as
+    every kernel is with NUMBA_DISABLE_JIT=1); compiled, numba's to_fixed_tuple (:func:`_shared_parameters`).
     """
-    # An intrinsic: its stub lists the typing context numba passes it besides the call's arguments.
-    return to_fixed_tuple(prm, _N_PARAMS)  # type: ignore[call-arg]
+    return tuple(prm.tolist())
+
+
+@overload(shared_parameters)
+def _shared_parameters(prm: Any) -> Any:
+    """:func:`shared_parameters` in compiled code."""
+    def as_tuple(prm: Any) -> Any:
+        # An intrinsic: its stub lists the typing context numba passes it besides the call's arguments.
+        return to_fixed_tuple(prm, _N_PARAMS)  # type: ignore[call-arg]
+
+    return as_tuple
 
 
 @_inline
