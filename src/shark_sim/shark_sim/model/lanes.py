@@ -138,7 +138,7 @@ def put_tail_force(rows: FloatArray, lane: int, slot: int, tau: FloatArray) -> N
 def carry_tail_force(rows: FloatArray) -> None:
     """The tail force at the step's end becomes the next step's start (the timed step's slot 2 to slot 0)."""
     for i in range(6 * LANES):
-        rows[R_TAU * LANES + i] = rows[(R_TAU + 12) * LANES + i]
+        rows[R_TAU * LANES + i] = rows[(R_TAU + 2 * 6) * LANES + i]
 
 
 @_inline
@@ -168,8 +168,9 @@ def rk4_lanes_into(rows: FloatArray, prm: tuple[float, ...], slots: NDArray[np.i
         rows[R_TRIG * LANES + i] = rows[R_TRIG_START * LANES + i]
     for stage in range(4):
         slot = slots[stage]
-        for i in range(6 * LANES):
-            rows[R_TAU_STAGE * LANES + i] = rows[(R_TAU + 6 * slot) * LANES + i]
+        if stage == 0 or slot != slots[stage - 1]:  # a held step's stages all take slot 0: copied once
+            for i in range(6 * LANES):
+                rows[R_TAU_STAGE * LANES + i] = rows[(R_TAU + 6 * slot) * LANES + i]
         for lane in range(LANES):
             y = _state(rows, R_Y, lane)
             angles = dyn.surface_flow_angles(prm, (y[6], y[7], y[8], y[9], y[10], y[11]))
